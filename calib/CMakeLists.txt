@@ -1,0 +1,8 @@
+# zenith_calib: geometry and calibration math. Eigen only; no I/O, no heap, no exceptions.
+add_library(zenith_calib STATIC)
+target_sources(zenith_calib PRIVATE
+  crc32c.cpp
+  frames.cpp
+)
+zenith_core_library(zenith_calib)
+target_link_libraries(zenith_calib PUBLIC Eigen3::Eigen)

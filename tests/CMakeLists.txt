@@ -1,0 +1,25 @@
+# One GoogleTest binary per module, each registered with CTest through gtest_discover_tests.
+include(GoogleTest)
+
+# zenith_add_test_binary(NAME SOURCES... LIBS ...)
+function(zenith_add_test_binary name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE zenith_common GTest::gtest GTest::gtest_main ${ARG_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+    PROPERTIES ENVIRONMENT "ZENITH_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+if(ZENITH_BUILD_TESTS)
+  add_subdirectory(calib)
+  add_subdirectory(catalog)
+  add_subdirectory(hal)
+  add_subdirectory(firmware)
+  if(ZENITH_BUILD_TOOLS)
+    add_subdirectory(tools)
+  endif()
+  add_subdirectory(build_checks)
+endif()
+if(ZENITH_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,17 @@
+# Checks on the build itself: the core links no exception machinery, the modules include only
+# what their README allows, and the sources are formatted.
+set(zenith_core_archives "")
+foreach(lib zenith_calib zenith_catalog zenith_firmware)
+  get_target_property(lib_type ${lib} TYPE)
+  if(lib_type STREQUAL "STATIC_LIBRARY")
+    list(APPEND zenith_core_archives $<TARGET_FILE:${lib}>)
+  endif()
+endforeach()
+get_property(hal_backends GLOBAL PROPERTY ZENITH_HAL_BACKENDS)
+foreach(lib ${hal_backends})
+  list(APPEND zenith_core_archives $<TARGET_FILE:${lib}>)
+endforeach()
+add_test(NAME build_check.core_has_no_exceptions
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_no_exceptions.sh ${CMAKE_NM} ${zenith_core_archives})
+add_test(NAME build_check.module_dependencies
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.sh ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,1 @@
+# Host programs. They may use exceptions and the ordinary standard library.

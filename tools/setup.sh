@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs every Debian package that the build, the tests and the demo need.
+# Idempotent: safe to run again; it only adds what is missing.
+set -euo pipefail
+
+if [ "$(id -u)" -ne 0 ]; then
+  SUDO=sudo
+else
+  SUDO=
+fi
+
+host_packages=(
+  build-essential cmake ninja-build pkg-config git clang-format
+  libeigen3-dev libusb-1.0-0-dev linux-libc-dev liberfa-dev
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+  libcli11-dev nlohmann-json3-dev libcfitsio-dev
+  stellarium-data
+  python3 python3-numpy python3-astropy python3-erfa
+)
+cross_packages=(
+  crossbuild-essential-arm64 qemu-user
+  libstdc++6:arm64 liberfa-dev:arm64 libusb-1.0-0-dev:arm64
+  libgtest-dev:arm64 libgmock-dev:arm64
+)
+
+missing=()
+for p in "${host_packages[@]}" "${cross_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all packages present"
+  exit 0
+fi
+
+if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+  $SUDO dpkg --add-architecture arm64
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends --no-remove "${missing[@]}"
+echo "setup: installed ${missing[*]}"
