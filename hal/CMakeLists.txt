@@ -1,3 +1,6 @@
-# zenith_hal: hardware interfaces (headers); each backend is its own zenith_hal_<name> library.
-add_library(zenith_hal INTERFACE)
-target_link_libraries(zenith_hal INTERFACE zenith_common)
+# zenith_hal: hardware interfaces (headers at this level) and their shared error type; each
+# backend is its own zenith_hal_<name> library in a subfolder, registered in the global
+# property ZENITH_HAL_BACKENDS so the build checks can inspect it.
+add_library(zenith_hal STATIC)
+target_sources(zenith_hal PRIVATE hal_error.cpp)
+zenith_core_library(zenith_hal)

@@ -1,7 +1,7 @@
 # Checks on the build itself: the core links no exception machinery, the modules include only
 # what their README allows, and the sources are formatted.
 set(zenith_core_archives "")
-foreach(lib zenith_calib zenith_catalog zenith_firmware)
+foreach(lib zenith_calib zenith_catalog zenith_hal zenith_firmware)
   get_target_property(lib_type ${lib} TYPE)
   if(lib_type STREQUAL "STATIC_LIBRARY")
     list(APPEND zenith_core_archives $<TARGET_FILE:${lib}>)
