@@ -4,3 +4,8 @@
 add_library(zenith_hal STATIC)
 target_sources(zenith_hal PRIVATE hal_error.cpp)
 zenith_core_library(zenith_hal)
+
+# The sky simulator backend is owned by another folder owner; build it once it exists.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/camera/sim/CMakeLists.txt)
+  add_subdirectory(camera/sim)
+endif()
