@@ -20,7 +20,7 @@ host_packages=(
 cross_packages=(
   crossbuild-essential-arm64 qemu-user
   libstdc++6:arm64 liberfa-dev:arm64 libusb-1.0-0-dev:arm64
-  libgtest-dev:arm64 libgmock-dev:arm64
+  libgtest-dev:arm64 libgmock-dev:arm64 libcfitsio-dev:arm64
 )
 
 missing=()
