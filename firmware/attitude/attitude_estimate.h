@@ -1,0 +1,48 @@
+// Attitude of the base from matched stars: Wahba's problem solved by SVD (Markley 1988) for
+// R_base_from_ned, with the 1-sigma of heading, pitch and roll from the Fisher information of
+// the star directions. Fixed size, no heap.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <span>
+
+#include "calib/frames.h"
+#include "calib/result.h"
+
+namespace zenith::firmware {
+
+enum class AttitudeError : std::uint8_t {
+  kTooFewStars,         // fewer than two stars
+  kNonFiniteInput,      // a direction or sigma is NaN or infinite, or a sigma is not positive
+  kDegenerateGeometry,  // all directions (nearly) parallel: rotation about them undetermined
+};
+
+const char* to_string(AttitudeError error);
+
+// One identified star: where the base sees it and where it is in the local level frame.
+struct StarPair {
+  Eigen::Vector3d dir_base;  // unit vector, from the calibrated centroid
+  Eigen::Vector3d dir_ned;   // unit vector, observed place of the catalog star
+  double sigma_rad = 0.0;    // 1-sigma angular error of dir_base (centroid noise / focal length)
+};
+
+struct AttitudeEstimate {
+  Eigen::Matrix3d r_base_from_ned;
+  Eigen::Quaterniond q_base_from_ned;    // same rotation, w >= 0
+  calib::BaseAttitude attitude;          // heading, pitch, roll (rad)
+  Eigen::Vector3d sigma_hpr_rad;         // 1-sigma of heading, pitch, roll
+  Eigen::Matrix3d covariance_base_rad2;  // small-rotation error covariance, base axes
+  double residual_rms_rad = 0.0;         // RMS angle between dir_base and R * dir_ned
+  std::size_t stars = 0;
+};
+
+// Solves for R_base_from_ned minimising sum w_i |b_i - R n_i|^2 with w_i = 1 / sigma_i^2.
+// The covariance is the inverse Fisher information sum w_i (I - b_i b_i^T); when
+// scale_by_residuals is true it is multiplied by the a-posteriori variance factor
+// (chi^2 / (2 n - 3), never below 1) so that unmodelled errors widen the reported sigma.
+Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPair> stars,
+                                                          bool scale_by_residuals = true);
+
+}  // namespace zenith::firmware
