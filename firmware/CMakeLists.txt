@@ -4,3 +4,4 @@ zenith_core_library(zenith_firmware)
 target_link_libraries(zenith_firmware PUBLIC zenith_calib zenith_catalog zenith_hal)
 
 add_subdirectory(attitude)
+add_subdirectory(sim)
