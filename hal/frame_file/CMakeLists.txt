@@ -1,0 +1,6 @@
+# zenith_hal_frame_file: PGM and FITS frame files (replay camera, simulator, host CLI).
+add_library(zenith_hal_frame_file STATIC)
+target_sources(zenith_hal_frame_file PRIVATE fits.cpp iso_utc.cpp pgm.cpp)
+zenith_core_library(zenith_hal_frame_file)
+target_link_libraries(zenith_hal_frame_file PUBLIC zenith_hal PkgConfig::CFITSIO)
+set_property(GLOBAL APPEND PROPERTY ZENITH_HAL_BACKENDS zenith_hal_frame_file)
