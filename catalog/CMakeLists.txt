@@ -1,3 +1,9 @@
-# zenith_catalog: the on-board star catalog, observed places (ERFA), star identification.
-add_library(zenith_catalog INTERFACE)
-target_link_libraries(zenith_catalog INTERFACE zenith_calib)
+# zenith_catalog: the on-board star catalog reader, cone search and observed places (ERFA).
+# Star identification adds its sources to this target (target_sources or add_subdirectory).
+add_library(zenith_catalog STATIC)
+target_sources(zenith_catalog PRIVATE
+  astrometry.cpp
+  catalog.cpp
+)
+zenith_core_library(zenith_catalog)
+target_link_libraries(zenith_catalog PUBLIC zenith_calib PkgConfig::ERFA)
