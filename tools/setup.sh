@@ -21,6 +21,9 @@ cross_packages=(
   crossbuild-essential-arm64 qemu-user
   libstdc++6:arm64 liberfa-dev:arm64 libusb-1.0-0-dev:arm64
   libgtest-dev:arm64 libgmock-dev:arm64 libcfitsio-dev:arm64
+  crossbuild-essential-armhf
+  libstdc++6:armhf liberfa-dev:armhf libusb-1.0-0-dev:armhf
+  libgtest-dev:armhf libgmock-dev:armhf libcfitsio-dev:armhf
 )
 
 missing=()
@@ -32,9 +35,11 @@ if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
 
-if ! dpkg --print-foreign-architectures | grep -qx arm64; then
-  $SUDO dpkg --add-architecture arm64
-fi
+for arch in arm64 armhf; do
+  if ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
+    $SUDO dpkg --add-architecture "$arch"
+  fi
+done
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends --no-remove "${missing[@]}"
