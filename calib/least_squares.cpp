@@ -1,0 +1,120 @@
+#include "calib/least_squares.h"
+
+#include <Eigen/Householder>
+#include <Eigen/SVD>
+#include <array>
+
+namespace zenith::calib {
+namespace {
+
+// Applies the reflector that zeroes column `k` below row `row` to the columns in [first, last).
+void reflect(SystemMatrix& system, int k, int row, int first, int last,
+             std::array<double, kMaxSystemColumns>& workspace, double& diagonal) {
+  const int m = static_cast<int>(system.rows());
+  double tau = 0.0;
+  system.col(k).segment(row, m - row).makeHouseholderInPlace(tau, diagonal);
+  if (last > first) {
+    system.block(row, first, m - row, last - first)
+        .applyHouseholderOnTheLeft(system.col(k).segment(row + 1, m - row - 1), tau,
+                                   workspace.data());
+  }
+}
+
+// Finishes one axis from the factorised system: R (with `extra_column` as its last column, or
+// none when < 0), the right-hand side in `rhs_column`, and the column norms for un-scaling.
+Status<CalibError> finish_axis(const SystemMatrix& system, int shared, int extra_column,
+                               double extra_diagonal, int rhs_column,
+                               const std::array<double, kMaxSystemColumns>& column_norm,
+                               const std::array<double, kMaxSystemColumns>& shared_diagonal,
+                               double max_condition_number, AxisFit& fit) {
+  const int p = shared + (extra_column >= 0 ? 1 : 0);
+  const int m = static_cast<int>(system.rows());
+  AxisMatrix r = AxisMatrix::Zero(p, p);
+  for (int j = 0; j < shared; ++j) {
+    for (int i = 0; i < j; ++i) r(i, j) = system(i, j);
+    r(j, j) = shared_diagonal[j];
+  }
+  if (extra_column >= 0) {
+    for (int i = 0; i < shared; ++i) r(i, shared) = system(i, extra_column);
+    r(shared, shared) = extra_diagonal;
+  }
+
+  const Eigen::JacobiSVD<AxisMatrix> svd(r);
+  const auto& singular = svd.singularValues();
+  const double largest = singular(0);
+  const double smallest = singular(p - 1);
+  if (!(largest > 0.0) || !(smallest > kRankTolerance * largest)) {
+    return CalibError::kRankDeficient;
+  }
+  fit.condition_number = largest / smallest;
+  if (!(fit.condition_number <= max_condition_number)) return CalibError::kIllConditioned;
+
+  const AxisVector qtb = system.col(rhs_column).head(p);
+  const auto upper = r.triangularView<Eigen::Upper>();
+  fit.coefficients = upper.solve(qtb);
+  fit.r_inverse = upper.solve(AxisMatrix::Identity(p, p));
+  // The equilibrated system solved for D x; undo the column scaling D.
+  for (int j = 0; j < p; ++j) {
+    const double norm = column_norm[j < shared ? j : extra_column];
+    fit.coefficients(j) /= norm;
+    fit.r_inverse.row(j) /= norm;
+  }
+  fit.residual_sum_squares = system.col(rhs_column).tail(m - p).squaredNorm();
+  return Status<CalibError>::success();
+}
+
+}  // namespace
+
+Status<CalibError> solve_two_axis_qr(SystemMatrix& system, const SystemLayout& layout,
+                                     double max_condition_number, AxisFit& fit_x, AxisFit& fit_y) {
+  const int m = static_cast<int>(system.rows());
+  const int shared = layout.shared_columns;
+  const int p = layout.unknowns_per_axis();
+  const int regressors = layout.total_columns() - 2;
+  const int total = layout.total_columns();
+  if (system.cols() != total || shared < 1 || p > kMaxAxisUnknowns) {
+    return CalibError::kInvalidInput;
+  }
+  if (m < p) return CalibError::kTooFewStars;
+
+  std::array<double, kMaxSystemColumns> column_norm{};
+  for (int j = 0; j < regressors; ++j) {
+    column_norm[j] = system.col(j).norm();
+    if (!(column_norm[j] > 0.0)) return CalibError::kRankDeficient;
+    system.col(j) /= column_norm[j];
+  }
+
+  // The shared columns once for both axes, then each axis's own last column.
+  std::array<double, kMaxSystemColumns> workspace{};
+  std::array<double, kMaxSystemColumns> shared_diagonal{};
+  for (int k = 0; k < shared; ++k) {
+    reflect(system, k, k, k + 1, total, workspace, shared_diagonal[k]);
+  }
+  double diagonal_x = 0.0, diagonal_y = 0.0;
+  if (layout.axis_columns) {
+    const int rhs_x = layout.rhs_x_column();
+    const int rhs_y = layout.rhs_y_column();
+    if (m <= shared) return CalibError::kTooFewStars;
+    // Only the matching right-hand side sees each axis's reflector.
+    double tau = 0.0;
+    system.col(shared).segment(shared, m - shared).makeHouseholderInPlace(tau, diagonal_x);
+    system.col(rhs_x)
+        .segment(shared, m - shared)
+        .applyHouseholderOnTheLeft(system.col(shared).segment(shared + 1, m - shared - 1), tau,
+                                   workspace.data());
+    system.col(shared + 1).segment(shared, m - shared).makeHouseholderInPlace(tau, diagonal_y);
+    system.col(rhs_y)
+        .segment(shared, m - shared)
+        .applyHouseholderOnTheLeft(system.col(shared + 1).segment(shared + 1, m - shared - 1), tau,
+                                   workspace.data());
+  }
+  const int extra_x = layout.axis_columns ? shared : -1;
+  const int extra_y = layout.axis_columns ? shared + 1 : -1;
+  const auto status_x = finish_axis(system, shared, extra_x, diagonal_x, layout.rhs_x_column(),
+                                    column_norm, shared_diagonal, max_condition_number, fit_x);
+  if (!status_x) return status_x;
+  return finish_axis(system, shared, extra_y, diagonal_y, layout.rhs_y_column(), column_norm,
+                     shared_diagonal, max_condition_number, fit_y);
+}
+
+}  // namespace zenith::calib
