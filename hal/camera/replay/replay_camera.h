@@ -1,0 +1,69 @@
+// ReplayCamera: the `replay:DIR_OR_FILES` camera. Plays recorded FITS or PGM frames in order
+// (a directory's *.fits/*.fit/*.fts/*.pgm files sorted by name, or a comma-separated list of
+// files) with the times from their headers, then reports kEndOfStream. The file list and the
+// one frame buffer are allocated in start(); next_frame() reads into that buffer.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string_view>
+
+#include "hal/camera.h"
+#include "hal/frame_file/frame_file.h"
+
+namespace zenith::hal {
+
+class ReplayCamera final : public Camera {
+ public:
+  // Longest `source` text accepted (a comma list of many paths).
+  static constexpr std::size_t kMaxSourceChars = 8192;
+  // Most frames one replay plays.
+  static constexpr std::size_t kMaxFrames = 100'000;
+
+  // `source` is copied; start() returns kInvalidArgument if it was empty or too long.
+  explicit ReplayCamera(std::string_view source);
+
+  // Lists the frames and allocates the frame buffer. kNotFound if a listed file or the
+  // directory does not exist, kEndOfStream never (an empty directory gives kNotFound).
+  HalError start() override;
+  // Reads the next frame file. kEndOfStream after the last; kCorrupt/kUnsupported for a bad
+  // file (see last_error_detail(); the next call goes on with the following file). timeout_ms
+  // is not used: files are always ready.
+  HalError next_frame(FrameView& frame, int timeout_ms) override;
+  void release_frame() override {}
+  // A recording's exposure and gain are fixed: both return kUnsupported.
+  HalError set_exposure_us(std::uint32_t exposure_us) override;
+  HalError set_gain(std::uint32_t gain) override;
+  void stop() override;
+
+  std::size_t frame_count() const { return frame_count_; }
+  // The path of frame `index` (< frame_count()), NUL-terminated.
+  const char* frame_path(std::size_t index) const;
+  // What was wrong with the last file that failed to read ("" if none).
+  const char* last_error_detail() const { return last_error_detail_; }
+
+ private:
+  HalError list_directory(const char* directory);
+  HalError list_files();
+  HalError add_path(std::string_view directory, std::string_view name);
+
+  std::array<char, kMaxSourceChars + 1> source_{};
+  bool source_valid_ = false;
+  std::unique_ptr<char[]> names_;  // NUL-terminated paths, one after another
+  std::size_t names_capacity_ = 0;
+  std::size_t names_used_ = 0;
+  std::unique_ptr<std::size_t[]> name_offsets_;  // start of each path in names_, play order
+  std::size_t frame_count_ = 0;
+  std::size_t frame_capacity_ = 0;
+  std::unique_ptr<std::byte[]> pixels_;
+  std::size_t next_index_ = 0;
+  bool started_ = false;
+  bool has_first_utc_ = false;
+  std::int64_t first_utc_ns_ = 0;
+  std::int64_t start_monotonic_ns_ = 0;
+  const char* last_error_detail_ = "";
+};
+
+}  // namespace zenith::hal

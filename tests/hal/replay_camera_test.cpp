@@ -1,0 +1,156 @@
+#include "hal/camera/replay/replay_camera.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "hal/camera_spec.h"
+#include "tests/hal/heap_counter.h"
+#include "tests/hal/temp_dir.h"
+
+namespace zenith::hal {
+namespace {
+
+constexpr std::uint32_t kWidthPx = 32;
+constexpr std::uint32_t kHeightPx = 16;
+
+// Writes a 16-bit frame whose pixels all equal `value`, as FITS (with a time) or PGM.
+void write_frame(const std::string& path, std::uint16_t value, bool fits, std::int64_t utc_ns) {
+  std::vector<std::uint16_t> samples(kWidthPx * kHeightPx, value);
+  FrameView frame;
+  frame.width_px = kWidthPx;
+  frame.height_px = kHeightPx;
+  frame.format = PixelFormat::kMono16;
+  frame.significant_bits = 12;
+  frame.stride_bytes = kWidthPx * 2;
+  frame.data = std::as_bytes(std::span(samples));
+  frame.has_utc = true;
+  frame.utc_mid_unix_ns = utc_ns;
+  frame.exposure_us = 100'000;
+  ASSERT_EQ(fits ? write_fits(path.c_str(), frame) : write_pgm(path.c_str(), frame),
+            HalError::kNone);
+}
+
+std::uint16_t first_sample(const FrameView& frame) {
+  std::uint16_t value = 0;
+  std::memcpy(&value, frame.data.data(), 2);
+  return value;
+}
+
+constexpr std::int64_t kT0Ns = 1'700'000'000'000'000'000;
+constexpr std::int64_t kSpacingNs = 2'500'000'000;
+
+TEST(ReplayCamera, PlaysADirectoryInNameOrderWithItsTimes) {
+  TempDir dir;
+  write_frame(dir.path() + "/frame_002.fits", 2, true, kT0Ns + 2 * kSpacingNs);
+  write_frame(dir.path() + "/frame_000.FITS", 0, true, kT0Ns);
+  write_frame(dir.path() + "/frame_001.fits", 1, true, kT0Ns + kSpacingNs);
+  std::ofstream(dir.path() + "/frame_001.json") << "{}";  // simulator truth: not a frame
+
+  ReplayCamera camera(dir.path());
+  ASSERT_EQ(camera.start(), HalError::kNone) << camera.last_error_detail();
+  ASSERT_EQ(camera.frame_count(), 3u);
+  FrameView frame;
+  std::int64_t first_monotonic_ns = 0;
+  for (std::uint16_t i = 0; i < 3; ++i) {
+    ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone) << camera.last_error_detail();
+    EXPECT_EQ(first_sample(frame), i);
+    EXPECT_EQ(frame.sequence, i);
+    EXPECT_EQ(frame.width_px, kWidthPx);
+    EXPECT_EQ(frame.format, PixelFormat::kMono16);
+    ASSERT_TRUE(frame.has_utc);
+    EXPECT_EQ(frame.utc_mid_unix_ns, kT0Ns + i * kSpacingNs);
+    EXPECT_EQ(frame.exposure_us, 100'000u);
+    if (i == 0) first_monotonic_ns = frame.monotonic_mid_ns;
+    EXPECT_EQ(frame.monotonic_mid_ns - first_monotonic_ns, i * kSpacingNs);
+    camera.release_frame();
+  }
+  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
+  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
+  EXPECT_EQ(camera.set_exposure_us(1000), HalError::kUnsupported);
+  camera.stop();
+}
+
+TEST(ReplayCamera, PlaysACommaListAndSkipsPastABadFile) {
+  TempDir dir;
+  const std::string a = dir.path() + "/b.pgm";
+  const std::string bad = dir.path() + "/bad.fits";
+  const std::string c = dir.path() + "/a.pgm";
+  write_frame(a, 7, false, 0);
+  std::ofstream(bad) << "SIMPLE  = not really";
+  write_frame(c, 9, false, 0);
+  ReplayCamera camera(a + "," + bad + "," + c);
+  ASSERT_EQ(camera.start(), HalError::kNone);
+  FrameView frame;
+  ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+  EXPECT_EQ(first_sample(frame), 7);
+  EXPECT_FALSE(frame.has_utc);
+  EXPECT_EQ(frame.significant_bits, 12);
+  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kCorrupt);
+  EXPECT_STRNE(camera.last_error_detail(), "");
+  ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+  EXPECT_EQ(first_sample(frame), 9);
+  EXPECT_EQ(frame.sequence, 2u);
+  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
+}
+
+TEST(ReplayCamera, StartErrors) {
+  TempDir dir;
+  EXPECT_EQ(ReplayCamera(dir.path()).start(), HalError::kNotFound);  // no frames in it
+  EXPECT_EQ(ReplayCamera(dir.path() + "/none.fits").start(), HalError::kNotFound);
+  EXPECT_EQ(ReplayCamera("").start(), HalError::kInvalidArgument);
+  write_frame(dir.path() + "/a.pgm", 1, false, 0);
+  EXPECT_EQ(ReplayCamera(dir.path() + "/a.pgm,").start(), HalError::kInvalidArgument);
+  FrameView frame;
+  ReplayCamera not_started(dir.path());
+  EXPECT_EQ(not_started.next_frame(frame, 0), HalError::kInvalidArgument);
+}
+
+TEST(ReplayCamera, PgmReplayAllocatesNothingPerFrame) {
+  TempDir dir;
+  for (int i = 0; i < 20; ++i) {
+    write_frame(dir.path() + "/f" + std::to_string(10 + i) + ".pgm", static_cast<std::uint16_t>(i),
+                false, 0);
+  }
+  ReplayCamera camera(dir.path());
+  ASSERT_EQ(camera.start(), HalError::kNone);
+  FrameView frame;
+  const std::size_t before = heap_allocation_count();
+  int frames = 0;
+  while (camera.next_frame(frame, 0) == HalError::kNone) {
+    ++frames;
+    camera.release_frame();
+  }
+  EXPECT_EQ(frames, 20);
+  EXPECT_EQ(heap_allocation_count(), before);
+}
+
+TEST(CameraSpec, ParsesEveryKind) {
+  CameraSpec spec;
+  ASSERT_EQ(parse_camera_spec("replay:/data/a.fits,/data/b.fits", spec), HalError::kNone);
+  EXPECT_EQ(spec.kind, CameraKind::kReplay);
+  EXPECT_EQ(spec.argument, "/data/a.fits,/data/b.fits");
+  ASSERT_EQ(parse_camera_spec("v4l2:/dev/video2", spec), HalError::kNone);
+  EXPECT_EQ(spec.kind, CameraKind::kV4l2);
+  EXPECT_EQ(spec.argument, "/dev/video2");
+  ASSERT_EQ(parse_camera_spec("usb:1D50:60a1", spec), HalError::kNone);
+  EXPECT_EQ(spec.kind, CameraKind::kUsb);
+  EXPECT_EQ(spec.usb_vendor_id, 0x1d50);
+  EXPECT_EQ(spec.usb_product_id, 0x60a1);
+  ASSERT_EQ(parse_camera_spec("sim", spec), HalError::kNone);
+  EXPECT_EQ(spec.kind, CameraKind::kSim);
+  EXPECT_TRUE(spec.argument.empty());
+  ASSERT_EQ(parse_camera_spec("sim:seed=4", spec), HalError::kNone);
+  EXPECT_EQ(spec.argument, "seed=4");
+  EXPECT_STREQ(to_string(spec.kind), "sim");
+  for (const char* bad : {"", "replay", "replay:", "v4l2:", "usb:1d50", "usb:1d50:", "usb:12345:1",
+                          "usb:xy:12", "gige:10.0.0.1"}) {
+    EXPECT_EQ(parse_camera_spec(bad, spec), HalError::kInvalidArgument) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace zenith::hal
