@@ -1,0 +1,109 @@
+// Formatters for everything the device sends: $PZEN,ACK / NAK responses, the calibration
+// report ($PZEN,CAL,DONE / CAL,PARAM), the per-frame attitude ($PZEN,ATT, $HEHDT, $HETHS,
+// $PASHR). Each writes one complete sentence (with *hh and CR LF) into the caller's buffer
+// and returns a view of it, or an NmeaError (never more than kMaxSentenceChars).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string_view>
+
+#include "calib/result.h"
+#include "firmware/protocol/command.h"
+#include "firmware/protocol/nmea.h"
+
+namespace zenith::firmware::protocol {
+
+using SentenceResult = Result<std::string_view, NmeaError>;
+
+// $PZEN,ACK,<cmd>[,...]: UNLOCK adds the unlock validity in s; CAL.FACTORY / CAL.SELF echo
+// model, frames, spacing_s; SET.* and GET.* give the values now in effect (`settings`).
+// CAL.STATUS and CAL.GET have their own formatters below.
+SentenceResult format_ack(std::span<char> out, const Command& command, const Settings& settings);
+
+// $PZEN,NAK,<cmd>,<code>,<text>
+SentenceResult format_nak(std::span<char> out, CommandId id, NakCode code);
+
+enum class CalibrationKind : std::uint8_t { kNone, kFactory, kSelf };
+
+// $PZEN,ACK,CAL.STATUS,<IDLE|FACTORY|SELF>,<frames taken>,<frames requested>,<stars so far>
+struct CalibrationProgress {
+  CalibrationKind kind = CalibrationKind::kNone;
+  std::uint32_t frames_taken = 0;
+  std::uint32_t frames_requested = 0;
+  std::uint32_t stars_so_far = 0;
+};
+SentenceResult format_cal_status(std::span<char> out, const CalibrationProgress& progress);
+
+// $PZEN,ACK,CAL.GET,<FACTORY|SELF>,<sequence>,<model>,<stars used>,<rms_ra_arcsec>,
+// <rms_dec_arcsec>,<parameter count>; the parameters follow as CAL,PARAM sentences.
+struct CalibrationSummary {
+  CalibrationKind kind = CalibrationKind::kFactory;
+  std::uint32_t sequence = 0;
+  CalibrationModel model = CalibrationModel::kSixParameter;
+  std::uint32_t stars_used = 0;
+  double rms_ra_arcsec = 0.0;
+  double rms_dec_arcsec = 0.0;
+  std::uint32_t parameter_count = 0;
+};
+SentenceResult format_cal_get(std::span<char> out, const CalibrationSummary& summary);
+
+// $PZEN,CAL,PARAM,<sequence>,<index>,<value> (index from 0, value in the seed's pixel units,
+// 10 significant digits).
+SentenceResult format_cal_param(std::span<char> out, std::uint32_t sequence, std::uint32_t index,
+                                double value);
+
+// $PZEN,CAL,DONE,<valid 1|0>,<stars used>,<rms_ra_arcsec>,<rms_dec_arcsec>[,<reason>]; the
+// reason is sent when not empty (reserved characters become spaces, clipped to fit).
+struct CalibrationDone {
+  bool valid = false;
+  std::uint32_t stars_used = 0;
+  double rms_ra_arcsec = 0.0;
+  double rms_dec_arcsec = 0.0;
+  std::string_view reason;
+};
+SentenceResult format_cal_done(std::span<char> out, const CalibrationDone& done);
+
+// Status field of $PZEN,ATT; the numbers are part of the protocol.
+enum class AttitudeStatus : std::uint8_t {
+  kBase = 0,         // attitude of the base, with a valid calibration applied
+  kCamera = 1,       // no valid calibration: attitude is of the camera, not the base
+  kNoSolution = 2,   // no attitude this frame (too few stars identified): angles empty
+  kCameraFault = 3,  // no usable frame (camera error, dropped frame): angles empty
+};
+
+struct AttitudeReport {
+  double utc_seconds_of_day = 0.0;  // mid-exposure time of the frame
+  double heading_deg = 0.0;         // 0..360
+  double pitch_deg = 0.0;
+  double roll_deg = 0.0;
+  double sigma_heading_deg = 0.0;
+  double sigma_pitch_deg = 0.0;
+  double sigma_roll_deg = 0.0;
+  std::uint32_t stars = 0;
+  std::uint32_t calibration_sequence = 0;  // 0 when no calibration is loaded
+  AttitudeStatus status = AttitudeStatus::kNoSolution;
+  bool has_angles() const {
+    return status == AttitudeStatus::kBase || status == AttitudeStatus::kCamera;
+  }
+};
+
+// $PZEN,ATT,<hhmmss.sss>,<heading_deg>,<pitch_deg>,<roll_deg>,<sigma_heading_deg>,
+// <sigma_pitch_deg>,<sigma_roll_deg>,<stars>,<calibration sequence>,<status>: angles and
+// sigmas with 4 decimals; should that exceed 82 characters, the sigmas and then the angles
+// lose decimals until it fits.
+SentenceResult format_att(std::span<char> out, const AttitudeReport& report);
+
+// $HEHDT,<heading_deg>,T: the base's true heading (3 decimals); empty unless status kBase.
+SentenceResult format_hdt(std::span<char> out, const AttitudeReport& report);
+
+// $HETHS,<heading_deg>,<mode>: mode A with a base heading, V (and empty heading) otherwise.
+SentenceResult format_ths(std::span<char> out, const AttitudeReport& report);
+
+// $PASHR,<hhmmss.sss>,<heading>,T,<roll>,<pitch>,,<sigma_roll>,<sigma_pitch>,<sigma_heading>,,
+// <status>: our attitude in the INS layout (heave and GNSS quality empty); status 3 for a base
+// attitude, 2 for a camera attitude. Refused (kBadValue) when the report has no angles.
+SentenceResult format_pashr(std::span<char> out, const AttitudeReport& report);
+
+}  // namespace zenith::firmware::protocol
