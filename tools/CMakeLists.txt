@@ -1,1 +1,3 @@
 # Host programs. They may use exceptions and the ordinary standard library.
+add_subdirectory(catalog_builder)
+add_subdirectory(zenith)

@@ -1,0 +1,26 @@
+# The catalog builder (host code, exceptions allowed) and the default catalog it makes at build
+# time. tools/ is OFF in cross builds; tests/catalog then adds this folder itself, and the
+# builder is compiled for the target and run under CMAKE_CROSSCOMPILING_EMULATOR (CMake
+# prepends the emulator to a COMMAND that names a cross-compiled executable target).
+add_library(zenith_catalog_builder STATIC
+  catalog_builder.cpp
+  stellarium_reader.cpp
+)
+target_link_libraries(zenith_catalog_builder PUBLIC zenith_common zenith_catalog zenith_calib)
+
+add_executable(zenith_catalog_builder_tool main.cpp)
+set_target_properties(zenith_catalog_builder_tool PROPERTIES OUTPUT_NAME zenith_catalog_builder)
+target_link_libraries(zenith_catalog_builder_tool PRIVATE zenith_catalog_builder)
+
+set(ZENITH_STELLARIUM_DIR /usr/share/stellarium/stars/default CACHE PATH
+  "Stellarium star files the default catalog is built from")
+set(zenith_default_catalog ${CMAKE_BINARY_DIR}/share/zenith/stars.zcat)
+add_custom_command(OUTPUT ${zenith_default_catalog}
+  COMMAND zenith_catalog_builder_tool --stellarium ${ZENITH_STELLARIUM_DIR} --mag-limit 10.5
+          -o ${zenith_default_catalog}
+  DEPENDS zenith_catalog_builder_tool
+  COMMENT "Building the default star catalog (V <= 10.5)"
+  VERBATIM)
+add_custom_target(zenith_catalog_default ALL DEPENDS ${zenith_default_catalog})
+set_target_properties(zenith_catalog_default PROPERTIES ZENITH_CATALOG_FILE ${zenith_default_catalog})
+install(FILES ${zenith_default_catalog} DESTINATION ${CMAKE_INSTALL_DATADIR}/zenith)

@@ -1,0 +1,50 @@
+// zenith_catalog_builder: the build-time catalog builder. It has no CLI11 dependency so that the
+// cross build can run it for the target under qemu; users call `zenith catalog build`.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <string_view>
+
+#include "tools/catalog_builder/catalog_builder.h"
+
+namespace {
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: zenith_catalog_builder [--stellarium DIR] [--mag-limit M] -o FILE\n");
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  zenith::tools::BuildOptions options;
+  std::string output;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (i + 1 >= argc) return usage();
+    const char* value = argv[++i];
+    if (arg == "--stellarium") {
+      options.stellarium_dir = value;
+    } else if (arg == "--mag-limit") {
+      options.mag_limit = std::stod(value);
+    } else if (arg == "-o") {
+      output = value;
+    } else {
+      return usage();
+    }
+  }
+  if (output.empty()) return usage();
+  try {
+    zenith::tools::BuildReport report;
+    const auto image = zenith::tools::build_catalog(options, report);
+    zenith::tools::write_catalog_file(output, image);
+    std::printf("%s: %zu stars, %zu bytes (%.2f bytes per star)\n", output.c_str(),
+                report.stars_written, image.size(),
+                static_cast<double>(image.size()) / static_cast<double>(report.stars_written));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "zenith_catalog_builder: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

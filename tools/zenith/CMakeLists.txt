@@ -1,0 +1,14 @@
+# zenith: the host CLI. One source file per command group (catalog_command.cpp, ...), each
+# registered in main.cpp with one register_<group>_command(app) call.
+add_executable(zenith
+  catalog_command.cpp
+  main.cpp
+  mapped_file.cpp
+)
+target_link_libraries(zenith PRIVATE zenith_common zenith_catalog zenith_catalog_builder
+  CLI11::CLI11 nlohmann_json::nlohmann_json)
+# Built into bin/ so that ../share/zenith/stars.zcat finds the default catalog in the build tree
+# exactly as in the installed tree.
+set_target_properties(zenith PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_dependencies(zenith zenith_catalog_default)
+install(TARGETS zenith RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

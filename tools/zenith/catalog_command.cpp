@@ -1,0 +1,235 @@
+// `zenith catalog build|info|cone`: build the on-board catalog, describe one, and list the
+// stars of a cone with their observed and apparent places.
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "catalog/astrometry.h"
+#include "catalog/catalog.h"
+#include "tools/catalog_builder/catalog_builder.h"
+#include "tools/zenith/commands.h"
+#include "tools/zenith/mapped_file.h"
+
+namespace zenith::tools {
+
+namespace {
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+struct BuildArgs {
+  std::string stellarium = kDefaultStellariumDir;
+  double mag_limit = kDefaultMagLimit;
+  std::string output;
+  bool json = false;
+};
+
+struct InfoArgs {
+  std::string catalog;
+  bool json = false;
+};
+
+struct ConeArgs {
+  std::string catalog;
+  double ra_deg = 0.0;
+  double dec_deg = 0.0;
+  double radius_deg = 0.0;
+  std::size_t max_stars = 10000;
+  std::optional<std::string> utc;
+  std::optional<double> lat_deg;
+  std::optional<double> lon_deg;
+  double height_m = 0.0;
+  double pressure_hpa = 0.0;
+  double temperature_c = 15.0;
+  double humidity = 0.0;
+  double dut1_s = 0.0;
+  bool accept_dubious_year = false;
+  bool json = false;
+};
+
+std::filesystem::path catalog_path(const std::string& given) {
+  return given.empty() ? default_catalog_path() : std::filesystem::path(given);
+}
+
+catalog::CatalogView open_catalog(const MappedFile& file, const std::filesystem::path& path) {
+  auto view = catalog::CatalogView::open(file.bytes());
+  if (!view) {
+    throw std::runtime_error(path.string() + ": " + std::string(to_string(view.error())));
+  }
+  return *view;
+}
+
+void run_build(const BuildArgs& args) {
+  BuildOptions options;
+  options.stellarium_dir = args.stellarium;
+  options.mag_limit = args.mag_limit;
+  BuildReport report;
+  const auto image = build_catalog(options, report);
+  write_catalog_file(args.output, image);
+  nlohmann::json files = nlohmann::json::array();
+  for (const StarFileInfo& f : report.files) {
+    files.push_back({{"name", f.name},
+                     {"level", f.level},
+                     {"stars", f.stars},
+                     {"vmag_min", f.vmag_min},
+                     {"vmag_max", f.vmag_max}});
+  }
+  const nlohmann::json out = {
+      {"output", args.output},
+      {"files", files},
+      {"stars_read", report.stars_read},
+      {"hip_repeats_dropped", report.hip_repeats_dropped},
+      {"fainter_dropped", report.fainter_dropped},
+      {"stars", report.stars_written},
+      {"hip_stars", report.hip_stars},
+      {"with_proper_motion", report.with_proper_motion},
+      {"with_parallax", report.with_parallax},
+      {"size_bytes", image.size()},
+      {"bytes_per_star", static_cast<double>(image.size()) /
+                             static_cast<double>(std::max<std::size_t>(report.stars_written, 1))}};
+  if (args.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::cout << args.output << ": " << report.stars_written << " stars, " << image.size()
+              << " bytes\n";
+  }
+}
+
+void run_info(const InfoArgs& args) {
+  const auto path = catalog_path(args.catalog);
+  const MappedFile file(path);
+  const catalog::CatalogInfo& info = open_catalog(file, path).info();
+  const nlohmann::json out = {
+      {"path", path.string()},
+      {"version", info.version},
+      {"stars", info.star_count},
+      {"extensions", info.extension_count},
+      {"bands", info.band_count},
+      {"cells", info.cell_count},
+      {"epoch_jyear", info.epoch_jyear},
+      {"mag_limit", info.mag_limit},
+      {"payload_crc32c", info.payload_crc32c},
+      {"size_bytes", info.size_bytes},
+      {"bytes_per_star", static_cast<double>(info.size_bytes) /
+                             static_cast<double>(std::max<std::uint32_t>(info.star_count, 1))}};
+  if (args.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::cout << path.string() << ": " << info.star_count << " stars to V " << info.mag_limit
+              << ", epoch J" << info.epoch_jyear << ", " << info.size_bytes << " bytes\n";
+  }
+}
+
+std::unique_ptr<catalog::ObservedPlaceContext> make_context(const ConeArgs& args) {
+  const bool any = args.utc || args.lat_deg || args.lon_deg;
+  if (!any) return nullptr;
+  if (!args.utc || !args.lat_deg || !args.lon_deg) {
+    throw std::runtime_error("observed places need --utc, --lat and --lon together");
+  }
+  auto utc = catalog::parse_utc_iso8601(*args.utc);
+  if (!utc) throw std::runtime_error("--utc: " + std::string(to_string(utc.error())));
+  catalog::ObservingConditions conditions;
+  conditions.utc = *utc;
+  conditions.site = {*args.lat_deg / kDegPerRad, *args.lon_deg / kDegPerRad, args.height_m};
+  conditions.earth.dut1_s = args.dut1_s;
+  conditions.weather.pressure_hpa = args.pressure_hpa;
+  conditions.weather.temperature_c = args.temperature_c;
+  conditions.weather.relative_humidity = args.humidity;
+  conditions.accept_dubious_year = args.accept_dubious_year;
+  auto context = std::make_unique<catalog::ObservedPlaceContext>();
+  if (auto status = context->init(conditions); !status) {
+    throw std::runtime_error(std::string(to_string(status.error())));
+  }
+  return context;
+}
+
+void run_cone(const ConeArgs& args) {
+  const auto path = catalog_path(args.catalog);
+  const MappedFile file(path);
+  const catalog::CatalogView view = open_catalog(file, path);
+  const auto context = make_context(args);
+  const double ra = args.ra_deg / kDegPerRad;
+  const double dec = args.dec_deg / kDegPerRad;
+  const Eigen::Vector3d dir(std::cos(dec) * std::cos(ra), std::cos(dec) * std::sin(ra),
+                            std::sin(dec));
+  std::vector<catalog::CatalogStar> stars(args.max_stars);
+  auto found = view.cone_search(dir, args.radius_deg / kDegPerRad, stars);
+  if (!found) throw std::runtime_error(std::string(to_string(found.error())));
+  if (found->truncated()) {
+    std::cerr << "zenith: " << found->matched << " stars in the cone, listing the brightest "
+              << found->count << " (--max)\n";
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (std::size_t i = 0; i < found->count; ++i) {
+    const catalog::CatalogStar& s = stars[i];
+    nlohmann::json j = {{"id", s.id},
+                        {"hip", s.hip == 0 ? nlohmann::json() : nlohmann::json(s.hip)},
+                        {"vmag", s.vmag},
+                        {"ra_deg", s.ra_rad * kDegPerRad},
+                        {"dec_deg", s.dec_rad * kDegPerRad},
+                        {"parallax_mas", s.parallax_mas}};
+    if (s.has_proper_motion) {
+      j["pm_ra_cosdec_mas_yr"] = s.pm_ra_cosdec_mas_per_yr;
+      j["pm_dec_mas_yr"] = s.pm_dec_mas_per_yr;
+    }
+    if (context) {
+      auto observed = context->observed(s);
+      auto apparent = context->apparent(s);
+      if (!observed || !apparent) throw std::runtime_error("star " + std::to_string(s.id));
+      j["az_deg"] = observed->azimuth_rad * kDegPerRad;
+      j["el_deg"] = observed->elevation_rad * kDegPerRad;
+      j["ra_app_deg"] = apparent->ra_rad * kDegPerRad;
+      j["dec_app_deg"] = apparent->dec_rad * kDegPerRad;
+    }
+    out.push_back(std::move(j));
+  }
+  std::cout << (args.json ? out.dump(2) : out.dump()) << "\n";
+}
+
+}  // namespace
+
+void register_catalog_command(CLI::App& app) {
+  CLI::App* group = app.add_subcommand("catalog", "Build, describe and search star catalogs");
+  group->require_subcommand(1);
+
+  auto build = std::make_shared<BuildArgs>();
+  CLI::App* b = group->add_subcommand("build", "Build the on-board catalog from Stellarium data");
+  b->add_option("--stellarium", build->stellarium, "Stellarium star folder")->capture_default_str();
+  b->add_option("--mag-limit", build->mag_limit, "Faintest V kept")->capture_default_str();
+  b->add_option("-o,--output", build->output, "Catalog file to write")->required();
+  b->add_flag("--json", build->json, "Print the build report as JSON");
+  b->callback([build] { run_build(*build); });
+
+  auto info = std::make_shared<InfoArgs>();
+  CLI::App* i = group->add_subcommand("info", "Describe a catalog file");
+  i->add_option("--catalog", info->catalog, "Catalog file (default: the installed one)");
+  i->add_flag("--json", info->json, "Print JSON");
+  i->callback([info] { run_info(*info); });
+
+  auto cone = std::make_shared<ConeArgs>();
+  CLI::App* c = group->add_subcommand("cone", "List the stars of a cone, brightest first");
+  c->add_option("--catalog", cone->catalog, "Catalog file (default: the installed one)");
+  c->add_option("--ra", cone->ra_deg, "Cone centre RA, ICRS, deg")->required();
+  c->add_option("--dec", cone->dec_deg, "Cone centre Dec, ICRS, deg")->required();
+  c->add_option("--radius", cone->radius_deg, "Cone radius, deg")->required();
+  c->add_option("--max", cone->max_stars, "Most stars listed")->capture_default_str();
+  c->add_option("--utc", cone->utc, "Mid-exposure UTC, ISO 8601 (2011-12-14T11:53:39.343Z)");
+  c->add_option("--lat", cone->lat_deg, "Geodetic latitude, deg");
+  c->add_option("--lon", cone->lon_deg, "East longitude, deg");
+  c->add_option("--height", cone->height_m, "Height above the ellipsoid, m");
+  c->add_option("--pressure", cone->pressure_hpa, "Pressure, hPa (0: no refraction)");
+  c->add_option("--temperature", cone->temperature_c, "Temperature, C");
+  c->add_option("--humidity", cone->humidity, "Relative humidity, 0..1");
+  c->add_option("--dut1", cone->dut1_s, "UT1 - UTC, s");
+  c->add_flag("--accept-dubious-year", cone->accept_dubious_year,
+              "Accept years beyond ERFA's leap-second table");
+  c->add_flag("--json", cone->json, "Pretty-print the JSON array");
+  c->callback([cone] { run_cone(*cone); });
+}
+
+}  // namespace zenith::tools

@@ -1,0 +1,13 @@
+// The command groups of the `zenith` host CLI. Each group is one source file with one
+// register_<group>_command(CLI::App&) that adds its subcommand and callbacks; main.cpp calls
+// them all. Commands report failures by throwing std::runtime_error (caught in main).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace zenith::tools {
+
+// `zenith catalog build|info|cone` (catalog_command.cpp).
+void register_catalog_command(CLI::App& app);
+
+}  // namespace zenith::tools
