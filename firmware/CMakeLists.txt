@@ -5,5 +5,6 @@ target_link_libraries(zenith_firmware PUBLIC zenith_calib zenith_catalog zenith_
 
 add_subdirectory(attitude)
 add_subdirectory(sim)
+add_subdirectory(image)
 add_subdirectory(protocol)
 add_subdirectory(store)

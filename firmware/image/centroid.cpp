@@ -1,0 +1,569 @@
+#include "firmware/image/centroid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace zenith::firmware {
+
+const char* to_string(CentroidError error) {
+  switch (error) {
+    case CentroidError::kInvalidFrame:
+      return "invalid frame (size, stride or data length)";
+    case CentroidError::kFrameTooLarge:
+      return "frame larger than the centroid workspace";
+    case CentroidError::kUnsupportedBits:
+      return "unsupported pixel format or significant bits";
+    case CentroidError::kMisaligned:
+      return "16-bit frame rows not 2-byte aligned";
+    case CentroidError::kInvalidConfig:
+      return "centroid configuration out of range";
+  }
+  return "unknown centroid error";
+}
+
+namespace {
+
+// Noise of the 3x3 binomial kernel ([1 2 1] x [1 2 1], weights summing to 16) relative to the
+// per-pixel noise, for uncorrelated pixels: sqrt(sum w^2) / sum w = 6 / 16.
+constexpr float kSmoothNoiseFactor = 0.375f;
+constexpr float kSmoothWeightSum = 16.0f;
+constexpr float kMadToSigma = 1.4826f;
+// A flat, noiseless tile (or one with all samples equal after quantisation) still gets a
+// threshold above its background: the quantisation noise of one ADU, rounded up.
+constexpr float kMinSigmaAdu = 0.5f;
+constexpr float kClipSigma = 3.0f;  // background = mean of samples within this of the median
+constexpr int kMaxCentroidIterations = 20;
+constexpr double kConvergedStepPx = 1e-4;
+constexpr float kMaxWindowSigmaPx = 5.0f;
+constexpr float kMinWindowSigmaPx = 0.5f;
+constexpr int kWindowRadiusSigmas = 4;
+constexpr int kMaxWindowRadiusPx = 20;  // kWindowRadiusSigmas * kMaxWindowSigmaPx
+constexpr double kBorderWindowSigmas = 3.0;
+constexpr auto kTile = static_cast<std::int32_t>(kTileSizePx);
+constexpr auto kStep = static_cast<std::int32_t>(kTileSampleStepPx);
+
+template <typename Pixel>
+class FrameRows {
+ public:
+  explicit FrameRows(const hal::FrameView& frame) : frame_(frame) {}
+  const Pixel* row(std::int32_t j) const {
+    return reinterpret_cast<const Pixel*>(frame_.data.data() +
+                                          static_cast<std::size_t>(j) * frame_.stride_bytes);
+  }
+  std::int32_t at(std::int32_t i, std::int32_t j) const { return row(j)[i]; }
+
+ private:
+  const hal::FrameView& frame_;
+};
+
+struct TileGrid {
+  std::int32_t tiles_x = 0;
+  std::int32_t tiles_y = 0;
+};
+
+// Tile index and weight of the upper neighbour for bilinear interpolation between tile centres
+// along one axis (clamped beyond the outer centres).
+struct Lerp {
+  std::int32_t lower = 0;
+  std::int32_t upper = 0;
+  float weight_upper = 0.0f;
+};
+
+Lerp lerp_axis(double pos_px, std::int32_t tiles) {
+  const double t = (pos_px - (0.5 * kTile - 0.5)) / kTile;
+  Lerp l;
+  if (t <= 0.0) return l;
+  const auto lower = static_cast<std::int32_t>(t);
+  if (lower >= tiles - 1) {
+    l.lower = l.upper = tiles - 1;
+    return l;
+  }
+  l.lower = lower;
+  l.upper = lower + 1;
+  l.weight_upper = static_cast<float>(t - lower);
+  return l;
+}
+
+float bilinear(const float* grid, const TileGrid& g, double col_px, double row_px) {
+  const Lerp lx = lerp_axis(col_px, g.tiles_x);
+  const Lerp ly = lerp_axis(row_px, g.tiles_y);
+  const auto at = [&](std::int32_t tx, std::int32_t ty) { return grid[ty * g.tiles_x + tx]; };
+  const float top =
+      at(lx.lower, ly.lower) * (1.0f - lx.weight_upper) + at(lx.upper, ly.lower) * lx.weight_upper;
+  const float bottom =
+      at(lx.lower, ly.upper) * (1.0f - lx.weight_upper) + at(lx.upper, ly.upper) * lx.weight_upper;
+  return top * (1.0f - ly.weight_upper) + bottom * ly.weight_upper;
+}
+
+template <typename Pixel>
+void estimate_tiles(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
+                    const TileGrid& g, CentroidWorkspace& ws) {
+  constexpr std::int32_t kStart = kStep / 2;
+  for (std::int32_t ty = 0; ty < g.tiles_y; ++ty) {
+    for (std::int32_t tx = 0; tx < g.tiles_x; ++tx) {
+      const std::int32_t col_end = std::min<std::int32_t>(width, (tx + 1) * kTile);
+      const std::int32_t row_end = std::min<std::int32_t>(height, (ty + 1) * kTile);
+      const std::int32_t col_begin = std::min(tx * kTile + kStart, col_end - 1);
+      const std::int32_t row_begin = std::min(ty * kTile + kStart, row_end - 1);
+      std::size_t n = 0;
+      for (std::int32_t j = row_begin; j < row_end; j += kStep) {
+        const Pixel* r = rows.row(j);
+        for (std::int32_t i = col_begin; i < col_end; i += kStep) {
+          ws.samples[n++] = r[i];
+        }
+      }
+      const auto begin = ws.samples.begin();
+      const auto mid = begin + static_cast<std::ptrdiff_t>(n / 2);
+      std::nth_element(begin, mid, begin + static_cast<std::ptrdiff_t>(n));
+      const std::int32_t median = *mid;
+      for (std::size_t k = 0; k < n; ++k) ws.samples[k] = std::abs(ws.samples[k] - median);
+      std::nth_element(begin, mid, begin + static_cast<std::ptrdiff_t>(n));
+      const float sigma = std::max(kMinSigmaAdu, kMadToSigma * static_cast<float>(*mid));
+      // ws.samples now holds unsigned deviations; the clipped mean needs their signs, so read
+      // the samples again from the frame.
+      const float clip = kClipSigma * sigma;
+      double sum = 0.0;
+      std::size_t used = 0;
+      for (std::int32_t j = row_begin; j < row_end; j += kStep) {
+        const Pixel* r = rows.row(j);
+        for (std::int32_t i = col_begin; i < col_end; i += kStep) {
+          const std::int32_t d = r[i] - median;
+          if (static_cast<float>(std::abs(d)) <= clip) {
+            sum += d;
+            ++used;
+          }
+        }
+      }
+      const std::size_t t = static_cast<std::size_t>(ty * g.tiles_x + tx);
+      ws.tile_background_adu[t] =
+          static_cast<float>(median) + static_cast<float>(used > 0 ? sum / used : 0.0);
+      ws.tile_sigma_adu[t] = sigma;
+    }
+  }
+}
+
+// Threshold of the smoothed frame (in kernel-sum units) at each column, interpolated along x
+// for tile row `ty`.
+void threshold_columns(const CentroidWorkspace& ws, const TileGrid& g, std::int32_t ty,
+                       std::int32_t width, float k_sigma, float* out) {
+  for (std::int32_t i = 0; i < width; ++i) {
+    const Lerp lx = lerp_axis(i, g.tiles_x);
+    const auto thr = [&](std::int32_t tx) {
+      const std::size_t t = static_cast<std::size_t>(ty * g.tiles_x + tx);
+      return kSmoothWeightSum *
+             (ws.tile_background_adu[t] + k_sigma * kSmoothNoiseFactor * ws.tile_sigma_adu[t]);
+    };
+    out[i] = thr(lx.lower) * (1.0f - lx.weight_upper) + thr(lx.upper) * lx.weight_upper;
+  }
+}
+
+std::uint32_t find_root(std::array<std::uint32_t, kMaxRuns>& parent, std::uint32_t x) {
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]];
+    x = parent[x];
+  }
+  return x;
+}
+
+void unite(std::array<std::uint32_t, kMaxRuns>& parent, std::uint32_t a, std::uint32_t b) {
+  a = find_root(parent, a);
+  b = find_root(parent, b);
+  if (a == b) return;
+  // The smaller run index stays the root, so a component's root is its first run.
+  if (a < b) {
+    parent[b] = a;
+  } else {
+    parent[a] = b;
+  }
+}
+
+// Smooths, thresholds and labels; returns the number of runs (sets truncated when full).
+template <typename Pixel>
+std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
+                       const TileGrid& g, float k_sigma, CentroidWorkspace& ws, bool& truncated) {
+  std::size_t n_runs = 0;
+  std::size_t prev_begin = 0;
+  std::size_t prev_end = 0;
+  std::int32_t band = -1;
+  std::int32_t* vs = ws.vertical_sum.data();
+  std::int32_t* thr = ws.row_threshold.data();
+  for (std::int32_t j = 0; j < height; ++j) {
+    const Lerp ly = lerp_axis(j, g.tiles_y);
+    if (ly.lower != band) {
+      band = ly.lower;
+      threshold_columns(ws, g, ly.lower, width, k_sigma, ws.threshold_top.data());
+      threshold_columns(ws, g, ly.upper, width, k_sigma, ws.threshold_bottom.data());
+    }
+    const float wy = ly.weight_upper;
+    for (std::int32_t i = 0; i < width; ++i) {
+      const float t = ws.threshold_top[i] + (ws.threshold_bottom[i] - ws.threshold_top[i]) * wy;
+      thr[i] = static_cast<std::int32_t>(t);
+    }
+    const Pixel* r0 = rows.row(std::max(j - 1, 0));
+    const Pixel* r1 = rows.row(j);
+    const Pixel* r2 = rows.row(std::min(j + 1, height - 1));
+    for (std::int32_t i = 0; i < width; ++i) {
+      vs[i + 1] = static_cast<std::int32_t>(r0[i]) + 2 * static_cast<std::int32_t>(r1[i]) +
+                  static_cast<std::int32_t>(r2[i]);
+    }
+    vs[0] = vs[1];
+    vs[width + 1] = vs[width];
+    const std::size_t row_begin = n_runs;
+    std::int32_t i = 0;
+    while (i < width) {
+      // Skip quickly over columns below threshold.
+      while (i < width && vs[i] + 2 * vs[i + 1] + vs[i + 2] <= thr[i]) ++i;
+      if (i == width) break;
+      const std::int32_t begin = i;
+      while (i < width && vs[i] + 2 * vs[i + 1] + vs[i + 2] > thr[i]) ++i;
+      if (n_runs == kMaxRuns) {
+        truncated = true;
+        return n_runs;
+      }
+      auto& run = ws.runs[n_runs];
+      run.row = static_cast<std::uint16_t>(j);
+      run.col_begin = static_cast<std::uint16_t>(begin);
+      run.col_end = static_cast<std::uint16_t>(i);
+      ws.parent[n_runs] = static_cast<std::uint32_t>(n_runs);
+      ++n_runs;
+    }
+    // 8-connected overlap with the previous row's runs (both lists sorted by column).
+    std::size_t p = prev_begin;
+    for (std::size_t c = row_begin; c < n_runs; ++c) {
+      const auto& cur = ws.runs[c];
+      while (p < prev_end && ws.runs[p].col_end < cur.col_begin) ++p;
+      for (std::size_t q = p; q < prev_end && ws.runs[q].col_begin <= cur.col_end; ++q) {
+        unite(ws.parent, static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(c));
+      }
+    }
+    prev_begin = row_begin;
+    prev_end = n_runs;
+  }
+  return n_runs;
+}
+
+// Gathers the runs into blobs (bounding box, peak, moments); returns the number of blobs.
+template <typename Pixel>
+std::size_t collect_blobs(const FrameRows<Pixel>& rows, std::size_t n_runs, CentroidWorkspace& ws,
+                          bool& truncated) {
+  std::size_t n_blobs = 0;
+  for (std::size_t r = 0; r < n_runs; ++r) {
+    const auto& run = ws.runs[r];
+    const std::uint32_t root = find_root(ws.parent, static_cast<std::uint32_t>(r));
+    if (root == r) {
+      if (n_blobs == kMaxBlobs) {
+        truncated = true;
+        ws.blob_of_root[r] = -1;
+        continue;
+      }
+      auto& b = ws.blobs[n_blobs];
+      b = CentroidWorkspace::Blob{};
+      b.col_min = b.col_max = b.origin_col = run.col_begin;
+      b.row_min = b.row_max = b.origin_row = run.row;
+      b.peak_col = run.col_begin;
+      b.peak_row = run.row;
+      b.peak_value = rows.at(run.col_begin, run.row);
+      ws.blob_of_root[r] = static_cast<std::int32_t>(n_blobs++);
+    }
+    const std::int32_t index = ws.blob_of_root[root];
+    if (index < 0) continue;
+    auto& b = ws.blobs[static_cast<std::size_t>(index)];
+    b.col_min = std::min<std::int32_t>(b.col_min, run.col_begin);
+    b.col_max = std::max<std::int32_t>(b.col_max, run.col_end - 1);
+    b.row_min = std::min<std::int32_t>(b.row_min, run.row);
+    b.row_max = std::max<std::int32_t>(b.row_max, run.row);
+    b.area += static_cast<std::uint32_t>(run.col_end - run.col_begin);
+    const Pixel* row = rows.row(run.row);
+    const double dr = run.row - b.origin_row;
+    for (std::int32_t i = run.col_begin; i < run.col_end; ++i) {
+      const std::int32_t v = row[i];
+      if (v > b.peak_value) {
+        b.peak_value = v;
+        b.peak_col = i;
+        b.peak_row = run.row;
+      }
+      const double dc = i - b.origin_col;
+      const double vd = v;
+      b.m0 += vd;
+      b.m_c += vd * dc;
+      b.m_r += vd * dr;
+      b.m_cc += vd * dc * dc;
+      b.m_rr += vd * dr * dr;
+      b.m_cr += vd * dc * dr;
+      b.g_c += dc;
+      b.g_r += dr;
+      b.g_cc += dc * dc;
+      b.g_rr += dr * dr;
+      b.g_cr += dc * dr;
+    }
+  }
+  return n_blobs;
+}
+
+// True when the blob's peak is a single bright pixel: its four neighbours together hold less
+// than `ratio` times the peak (a PSF of sigma ~1 px puts about 2.5 times the peak there).
+template <typename Pixel>
+bool is_hot_pixel(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
+                  const CentroidWorkspace::Blob& b, float ratio) {
+  const float peak = static_cast<float>(b.peak_value) - b.background_adu;
+  if (peak <= 0.0f) return false;
+  constexpr std::int32_t kDc[4] = {-1, 1, 0, 0};
+  constexpr std::int32_t kDr[4] = {0, 0, -1, 1};
+  float sum = 0.0f;
+  int n = 0;
+  for (int k = 0; k < 4; ++k) {
+    const std::int32_t c = b.peak_col + kDc[k];
+    const std::int32_t r = b.peak_row + kDr[k];
+    if (c < 0 || r < 0 || c >= width || r >= height) continue;
+    sum += static_cast<float>(rows.at(c, r)) - b.background_adu;
+    ++n;
+  }
+  if (n == 0) return true;
+  return sum * (4.0f / static_cast<float>(n)) < ratio * peak;
+}
+
+struct WindowedCentroid {
+  double col_px = 0.0;
+  double row_px = 0.0;
+  bool converged = false;
+};
+
+// Iterative Gaussian-windowed centre of gravity (the window follows the estimate; the step is
+// doubled, which makes one step exact for a Gaussian star as wide as the window).
+template <typename Pixel>
+WindowedCentroid windowed_centroid(const FrameRows<Pixel>& rows, std::int32_t width,
+                                   std::int32_t height, double col0, double row0, float background,
+                                   float window_sigma_px) {
+  WindowedCentroid out{col0, row0, false};
+  const std::int32_t radius =
+      static_cast<std::int32_t>(std::ceil(kWindowRadiusSigmas * window_sigma_px));
+  const double inv_two_var =
+      1.0 / (2.0 * static_cast<double>(window_sigma_px) * static_cast<double>(window_sigma_px));
+  std::array<double, 2 * kMaxWindowRadiusPx + 1> wc{};
+  std::array<double, 2 * kMaxWindowRadiusPx + 1> wr{};
+  double col = col0;
+  double row = row0;
+  for (int it = 0; it < kMaxCentroidIterations; ++it) {
+    const auto ic = static_cast<std::int32_t>(std::lround(col));
+    const auto ir = static_cast<std::int32_t>(std::lround(row));
+    const std::int32_t c_begin = std::max(ic - radius, 0);
+    const std::int32_t c_end = std::min(ic + radius + 1, width);
+    const std::int32_t r_begin = std::max(ir - radius, 0);
+    const std::int32_t r_end = std::min(ir + radius + 1, height);
+    if (c_begin >= c_end || r_begin >= r_end) return out;
+    for (std::int32_t i = c_begin; i < c_end; ++i) {
+      const double d = i - col;
+      wc[static_cast<std::size_t>(i - c_begin)] = std::exp(-d * d * inv_two_var);
+    }
+    for (std::int32_t j = r_begin; j < r_end; ++j) {
+      const double d = j - row;
+      wr[static_cast<std::size_t>(j - r_begin)] = std::exp(-d * d * inv_two_var);
+    }
+    double s = 0.0;
+    double sc = 0.0;
+    double sr = 0.0;
+    for (std::int32_t j = r_begin; j < r_end; ++j) {
+      const Pixel* p = rows.row(j);
+      double row_s = 0.0;
+      double row_sc = 0.0;
+      for (std::int32_t i = c_begin; i < c_end; ++i) {
+        const double wv = wc[static_cast<std::size_t>(i - c_begin)] *
+                          (static_cast<double>(p[i]) - static_cast<double>(background));
+        row_s += wv;
+        row_sc += wv * (i - col);
+      }
+      const double w = wr[static_cast<std::size_t>(j - r_begin)];
+      s += w * row_s;
+      sc += w * row_sc;
+      sr += w * row_s * (j - row);
+    }
+    if (s <= 0.0) return out;
+    const double dc = 2.0 * sc / s;
+    const double dr = 2.0 * sr / s;
+    col += dc;
+    row += dr;
+    // A window that wandered off the blob has locked onto something else.
+    if (std::abs(col - col0) > radius || std::abs(row - row0) > radius) return out;
+    if (dc * dc + dr * dr < kConvergedStepPx * kConvergedStepPx) {
+      out.col_px = col;
+      out.row_px = row;
+      out.converged = true;
+      return out;
+    }
+  }
+  return out;
+}
+
+template <typename Pixel>
+Centroid measure(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
+                 const CentroidWorkspace::Blob& b, const CentroidConfig& config,
+                 std::int32_t saturation_adu) {
+  Centroid c;
+  const double bg = b.background_adu;
+  // Background-subtracted moments of the above-threshold pixels: the start of the windowed
+  // centroid (and its fallback) and the elongation.
+  const double m0 = b.m0 - bg * b.area;
+  double col = b.peak_col;
+  double row = b.peak_row;
+  if (m0 > 0.0) {
+    const double mc = (b.m_c - bg * b.g_c) / m0;
+    const double mr = (b.m_r - bg * b.g_r) / m0;
+    col = b.origin_col + mc;
+    row = b.origin_row + mr;
+    const double vcc = (b.m_cc - bg * b.g_cc) / m0 - mc * mc;
+    const double vrr = (b.m_rr - bg * b.g_rr) / m0 - mr * mr;
+    const double vcr = (b.m_cr - bg * b.g_cr) / m0 - mc * mr;
+    const double half_trace = 0.5 * (vcc + vrr);
+    const double root = std::sqrt(0.25 * (vcc - vrr) * (vcc - vrr) + vcr * vcr);
+    const double major = half_trace + root;
+    const double minor = half_trace - root;
+    c.elongation =
+        minor > 0.0 ? static_cast<float>(std::sqrt(major / minor)) : static_cast<float>(b.area);
+  }
+  const WindowedCentroid w =
+      windowed_centroid(rows, width, height, col, row, b.background_adu, config.window_sigma_px);
+  if (w.converged) {
+    col = w.col_px;
+    row = w.row_px;
+  } else {
+    c.flags |= kFlagNotConverged;
+  }
+  c.col_px = col;
+  c.row_px = row;
+  c.x_px = col - 0.5 * (width - 1);
+  c.y_px = row - 0.5 * (height - 1);
+
+  const std::int32_t c_begin = std::max(b.col_min - kApertureMarginPx, 0);
+  const std::int32_t c_end = std::min(b.col_max + kApertureMarginPx + 1, width);
+  const std::int32_t r_begin = std::max(b.row_min - kApertureMarginPx, 0);
+  const std::int32_t r_end = std::min(b.row_max + kApertureMarginPx + 1, height);
+  std::int64_t raw = 0;
+  for (std::int32_t j = r_begin; j < r_end; ++j) {
+    const Pixel* p = rows.row(j);
+    for (std::int32_t i = c_begin; i < c_end; ++i) raw += p[i];
+  }
+  const double n = static_cast<double>(c_end - c_begin) * (r_end - r_begin);
+  const double flux = static_cast<double>(raw) - bg * n;
+  const double sigma = b.sigma_adu;
+  const double var =
+      std::max(flux, 0.0) / static_cast<double>(config.gain_e_per_adu) + n * sigma * sigma;
+  c.flux_adu = static_cast<float>(flux);
+  c.snr = static_cast<float>(flux / std::sqrt(var));
+  c.peak_adu = static_cast<float>(b.peak_value - bg);
+  c.background_adu = b.background_adu;
+  c.area_px = static_cast<std::uint16_t>(std::min<std::uint32_t>(b.area, 0xFFFFu));
+
+  if (b.peak_value >= saturation_adu) c.flags |= kFlagSaturated;
+  const auto margin = static_cast<std::int32_t>(config.border_margin_px);
+  const double window_edge = kBorderWindowSigmas * static_cast<double>(config.window_sigma_px);
+  if (b.col_min < margin || b.row_min < margin || b.col_max >= width - margin ||
+      b.row_max >= height - margin || col < window_edge - 0.5 || row < window_edge - 0.5 ||
+      col > width - 0.5 - window_edge || row > height - 0.5 - window_edge) {
+    c.flags |= kFlagBorder;
+  }
+  if (c.elongation > config.max_elongation) c.flags |= kFlagElongated;
+  return c;
+}
+
+float median_of(const float* values, std::size_t n) {
+  std::array<float, kMaxTilesX * kMaxTilesY> copy{};
+  std::copy(values, values + n, copy.begin());
+  const auto mid = copy.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(copy.begin(), mid, copy.begin() + static_cast<std::ptrdiff_t>(n));
+  return *mid;
+}
+
+template <typename Pixel>
+void run_pipeline(const hal::FrameView& frame, const CentroidConfig& config, CentroidWorkspace& ws,
+                  CentroidResult& result) {
+  const FrameRows<Pixel> rows(frame);
+  const auto width = static_cast<std::int32_t>(frame.width_px);
+  const auto height = static_cast<std::int32_t>(frame.height_px);
+  TileGrid g;
+  g.tiles_x = (width + kTile - 1) / kTile;
+  g.tiles_y = (height + kTile - 1) / kTile;
+  estimate_tiles(rows, width, height, g, ws);
+  const auto n_tiles = static_cast<std::size_t>(g.tiles_x * g.tiles_y);
+  result.median_background_adu = median_of(ws.tile_background_adu.data(), n_tiles);
+  result.median_noise_adu = median_of(ws.tile_sigma_adu.data(), n_tiles);
+
+  bool truncated = false;
+  const std::size_t n_runs =
+      label_runs(rows, width, height, g, config.threshold_sigma, ws, truncated);
+  const std::size_t n_blobs = collect_blobs(rows, n_runs, ws, truncated);
+  result.blobs_found = static_cast<std::uint32_t>(n_blobs);
+
+  std::size_t n_candidates = 0;
+  for (std::size_t k = 0; k < n_blobs; ++k) {
+    auto& b = ws.blobs[k];
+    b.background_adu = bilinear(ws.tile_background_adu.data(), g, b.peak_col, b.peak_row);
+    b.sigma_adu = bilinear(ws.tile_sigma_adu.data(), g, b.peak_col, b.peak_row);
+    b.sum_adu = static_cast<float>(b.m0 - static_cast<double>(b.background_adu) * b.area);
+    if (is_hot_pixel(rows, width, height, b, config.hot_neighbour_ratio)) {
+      ++result.hot_pixels_rejected;
+      continue;
+    }
+    ws.order[n_candidates++] = static_cast<std::uint32_t>(k);
+  }
+  const auto by_sum = [&ws](std::uint32_t a, std::uint32_t b) {
+    return ws.blobs[a].sum_adu > ws.blobs[b].sum_adu;
+  };
+  const std::size_t n_measured = std::min(n_candidates, kMaxStars);
+  if (n_candidates > kMaxStars) truncated = true;
+  std::partial_sort(ws.order.begin(), ws.order.begin() + static_cast<std::ptrdiff_t>(n_measured),
+                    ws.order.begin() + static_cast<std::ptrdiff_t>(n_candidates), by_sum);
+
+  const std::int32_t saturation_adu = config.saturation_adu != 0
+                                          ? static_cast<std::int32_t>(config.saturation_adu)
+                                          : (1 << frame.significant_bits) - 1;
+  for (std::size_t k = 0; k < n_measured; ++k) {
+    const Centroid c = measure(rows, width, height, ws.blobs[ws.order[k]], config, saturation_adu);
+    const bool added = result.stars.push_back(c);
+    assert(added);
+    static_cast<void>(added);
+  }
+  std::sort(result.stars.begin(), result.stars.end(),
+            [](const Centroid& a, const Centroid& b) { return a.flux_adu > b.flux_adu; });
+  result.truncated = truncated;
+}
+
+bool config_valid(const CentroidConfig& c) {
+  return c.threshold_sigma > 0.0f && c.window_sigma_px >= kMinWindowSigmaPx &&
+         c.window_sigma_px <= kMaxWindowSigmaPx && c.max_elongation >= 1.0f &&
+         c.gain_e_per_adu > 0.0f && c.hot_neighbour_ratio >= 0.0f;
+}
+
+}  // namespace
+
+Status<CentroidError> find_centroids(const hal::FrameView& frame, const CentroidConfig& config,
+                                     CentroidWorkspace& workspace, CentroidResult& result) {
+  result = CentroidResult{};
+  if (!config_valid(config)) return CentroidError::kInvalidConfig;
+  const bool mono16 = frame.format == hal::PixelFormat::kMono16;
+  if (mono16 ? (frame.significant_bits < 8 || frame.significant_bits > 16)
+             : frame.significant_bits != 8) {
+    return CentroidError::kUnsupportedBits;
+  }
+  if (frame.width_px < 3 || frame.height_px < 3) return CentroidError::kInvalidFrame;
+  if (frame.width_px > kMaxWidthPx || frame.height_px > kMaxHeightPx) {
+    return CentroidError::kFrameTooLarge;
+  }
+  const std::size_t row_bytes = frame.width_px * (mono16 ? 2u : 1u);
+  if (frame.stride_bytes < row_bytes ||
+      frame.data.size() < (frame.height_px - 1) * frame.stride_bytes + row_bytes) {
+    return CentroidError::kInvalidFrame;
+  }
+  if (mono16) {
+    if (reinterpret_cast<std::uintptr_t>(frame.data.data()) % 2 != 0 ||
+        frame.stride_bytes % 2 != 0) {
+      return CentroidError::kMisaligned;
+    }
+    run_pipeline<std::uint16_t>(frame, config, workspace, result);
+  } else {
+    run_pipeline<std::uint8_t>(frame, config, workspace, result);
+  }
+  return Status<CentroidError>::success();
+}
+
+}  // namespace zenith::firmware
