@@ -7,6 +7,7 @@ zenith_core_library(zenith_hal)
 
 add_subdirectory(frame_file)
 add_subdirectory(camera/replay)
+add_subdirectory(camera/v4l2)
 add_subdirectory(flash/file)
 add_subdirectory(flash/mtd)
 add_subdirectory(serial/termios)
