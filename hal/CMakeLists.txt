@@ -11,6 +11,7 @@ add_subdirectory(camera/v4l2)
 add_subdirectory(flash/file)
 add_subdirectory(flash/mtd)
 add_subdirectory(serial/termios)
+add_subdirectory(clock/monotonic)
 
 # The sky simulator backend is owned by another folder owner; build it once it exists.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/camera/sim/CMakeLists.txt)

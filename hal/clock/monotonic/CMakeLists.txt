@@ -1,0 +1,6 @@
+# zenith_hal_clock_monotonic: the Clock on CLOCK_MONOTONIC.
+add_library(zenith_hal_clock_monotonic STATIC)
+target_sources(zenith_hal_clock_monotonic PRIVATE monotonic_clock.cpp)
+zenith_core_library(zenith_hal_clock_monotonic)
+target_link_libraries(zenith_hal_clock_monotonic PUBLIC zenith_hal)
+set_property(GLOBAL APPEND PROPERTY ZENITH_HAL_BACKENDS zenith_hal_clock_monotonic)

@@ -1,0 +1,14 @@
+#include "hal/clock/monotonic/monotonic_clock.h"
+
+#include <time.h>
+
+namespace zenith::hal {
+
+std::int64_t MonotonicClock::monotonic_ns() const {
+  timespec now{};
+  // CLOCK_MONOTONIC cannot fail with a valid timespec pointer.
+  ::clock_gettime(CLOCK_MONOTONIC, &now);
+  return std::int64_t{now.tv_sec} * 1'000'000'000 + now.tv_nsec;
+}
+
+}  // namespace zenith::hal
