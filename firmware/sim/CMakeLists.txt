@@ -1,1 +1,2 @@
-target_sources(zenith_firmware PRIVATE truth_camera.cpp sky_scene.cpp)
+target_sources(zenith_firmware PRIVATE truth_camera.cpp sky_scene.cpp sky_scene_provider.cpp)
+target_link_libraries(zenith_firmware PUBLIC zenith_hal_sim)

@@ -1,0 +1,1 @@
+target_sources(zenith_firmware PRIVATE frame_pipeline.cpp)
