@@ -13,7 +13,7 @@ host_packages=(
   build-essential cmake ninja-build pkg-config git clang-format
   libeigen3-dev libusb-1.0-0-dev linux-libc-dev liberfa-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libcfitsio-dev
+  libcli11-dev nlohmann-json3-dev libcfitsio-dev umockdev libumockdev-dev
   stellarium-data
   python3 python3-numpy python3-astropy python3-erfa
 )
