@@ -224,7 +224,8 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
   std::size_t active_count = n;
   int rejection_passes = 0;
   for (int pass = 0;; ++pass) {
-    ws.system.resize(static_cast<Eigen::Index>(active_count), layout.total_columns());
+    Eigen::Map<Eigen::MatrixXd> system =
+        ws.system.view(static_cast<int>(active_count), layout.total_columns());
     Eigen::Index row = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!ws.active[i]) continue;
@@ -232,18 +233,18 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
       const double root_w = std::sqrt(star.weight / mean_weight);
       const Regressors r =
           regressors_at(star.measured_px.x() / scale_px, star.measured_px.y() / scale_px);
-      for (int j = 0; j < layout.shared_columns; ++j) ws.system(row, j) = root_w * r.shared[j];
+      for (int j = 0; j < layout.shared_columns; ++j) system(row, j) = root_w * r.shared[j];
       if (layout.axis_columns) {
-        ws.system(row, layout.shared_columns) = root_w * r.axis_x;
-        ws.system(row, layout.shared_columns + 1) = root_w * r.axis_y;
+        system(row, layout.shared_columns) = root_w * r.axis_x;
+        system(row, layout.shared_columns + 1) = root_w * r.axis_y;
       }
       const Eigen::Vector2d offset = ws.reference_px[i] - star.measured_px;
-      ws.system(row, layout.rhs_x_column()) = root_w * offset.x();
-      ws.system(row, layout.rhs_y_column()) = root_w * offset.y();
+      system(row, layout.rhs_x_column()) = root_w * offset.x();
+      system(row, layout.rhs_y_column()) = root_w * offset.y();
       ++row;
     }
     if (const auto solved =
-            solve_two_axis_qr(ws.system, layout, options.max_condition_number, fit_x, fit_y);
+            solve_two_axis_qr(system, layout, options.max_condition_number, fit_x, fit_y);
         !solved) {
       return solved;
     }

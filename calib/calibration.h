@@ -158,7 +158,7 @@ struct CalibrationSolution {
 
 // Scratch memory of the solver (about 250 kB); reuse one object for every solve.
 struct CalibrationWorkspace {
-  SystemMatrix system;
+  SystemStorage system;
   std::array<Eigen::Vector2d, kMaxCalibrationStars> reference_px;
   std::array<std::uint32_t, kMaxCalibrationStars> order;
   std::array<double, kMaxCalibrationStars> scratch_x;

@@ -8,7 +8,7 @@ namespace zenith::calib {
 namespace {
 
 // Applies the reflector that zeroes column `k` below row `row` to the columns in [first, last).
-void reflect(SystemMatrix& system, int k, int row, int first, int last,
+void reflect(Eigen::Ref<Eigen::MatrixXd>& system, int k, int row, int first, int last,
              std::array<double, kMaxSystemColumns>& workspace, double& diagonal) {
   const int m = static_cast<int>(system.rows());
   double tau = 0.0;
@@ -22,8 +22,8 @@ void reflect(SystemMatrix& system, int k, int row, int first, int last,
 
 // Finishes one axis from the factorised system: R (with `extra_column` as its last column, or
 // none when < 0), the right-hand side in `rhs_column`, and the column norms for un-scaling.
-Status<CalibError> finish_axis(const SystemMatrix& system, int shared, int extra_column,
-                               double extra_diagonal, int rhs_column,
+Status<CalibError> finish_axis(const Eigen::Ref<Eigen::MatrixXd>& system, int shared,
+                               int extra_column, double extra_diagonal, int rhs_column,
                                const std::array<double, kMaxSystemColumns>& column_norm,
                                const std::array<double, kMaxSystemColumns>& shared_diagonal,
                                double max_condition_number, AxisFit& fit) {
@@ -65,7 +65,7 @@ Status<CalibError> finish_axis(const SystemMatrix& system, int shared, int extra
 
 }  // namespace
 
-Status<CalibError> solve_two_axis_qr(SystemMatrix& system, const SystemLayout& layout,
+Status<CalibError> solve_two_axis_qr(Eigen::Ref<Eigen::MatrixXd> system, const SystemLayout& layout,
                                      double max_condition_number, AxisFit& fit_x, AxisFit& fit_y) {
   const int m = static_cast<int>(system.rows());
   const int shared = layout.shared_columns;

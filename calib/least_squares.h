@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 
 #include "calib/calib_error.h"
@@ -20,8 +21,15 @@ inline constexpr int kMaxAxisUnknowns = 7;
 // Shared columns + one extra column per axis + two right-hand sides.
 inline constexpr int kMaxSystemColumns = kMaxAxisUnknowns - 1 + 2 + 2;
 
-using SystemMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
-                                   kMaxLeastSquaresRows, kMaxSystemColumns>;
+// Caller-owned storage of a system (too large for Eigen's bounded stack types); view() maps
+// its first rows x cols doubles as a column-major matrix.
+struct SystemStorage {
+  std::array<double, static_cast<std::size_t>(kMaxLeastSquaresRows) * kMaxSystemColumns> data;
+
+  Eigen::Map<Eigen::MatrixXd> view(int rows, int cols) {
+    return Eigen::Map<Eigen::MatrixXd>(data.data(), rows, cols);
+  }
+};
 using AxisVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxAxisUnknowns, 1>;
 using AxisMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
                                  kMaxAxisUnknowns, kMaxAxisUnknowns>;
@@ -53,7 +61,7 @@ inline constexpr double kRankTolerance = 1e-10;
 // kTooFewStars when rows < unknowns, kRankDeficient when a column is zero or the equilibrated
 // matrix is rank deficient to kRankTolerance, kIllConditioned when its condition number
 // exceeds max_condition_number.
-Status<CalibError> solve_two_axis_qr(SystemMatrix& system, const SystemLayout& layout,
+Status<CalibError> solve_two_axis_qr(Eigen::Ref<Eigen::MatrixXd> system, const SystemLayout& layout,
                                      double max_condition_number, AxisFit& fit_x, AxisFit& fit_y);
 
 }  // namespace zenith::calib

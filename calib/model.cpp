@@ -1,5 +1,6 @@
 #include "calib/model.h"
 
+#include <Eigen/LU>
 #include <cmath>
 
 namespace zenith::calib {
