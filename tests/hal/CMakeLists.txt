@@ -6,3 +6,16 @@ if(hal_test_sources)
   zenith_add_test_binary(hal_tests SOURCES ${hal_test_sources} heap_counter.cpp
     LIBS zenith_hal ${hal_backends})
 endif()
+
+# The USB camera against libusb on a umockdev-emulated device: its own binary, because the
+# whole process must run under umockdev-wrapper (which would also fake /dev for the others).
+# Built where umockdev is installed for the target (the host; not the cross builds).
+pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
+find_program(UMOCKDEV_WRAPPER umockdev-wrapper)
+if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER AND NOT CMAKE_CROSSCOMPILING)
+  add_executable(hal_usb_tests usb/usb_camera_umockdev_test.cpp)
+  target_link_libraries(hal_usb_tests PRIVATE zenith_common zenith_hal_usb PkgConfig::UMOCKDEV
+    GTest::gtest GTest::gtest_main)
+  add_test(NAME hal_usb_tests.umockdev COMMAND ${UMOCKDEV_WRAPPER} $<TARGET_FILE:hal_usb_tests>)
+  set_tests_properties(hal_usb_tests.umockdev PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+endif()
