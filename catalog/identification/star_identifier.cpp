@@ -12,7 +12,7 @@ namespace {
 
 constexpr double kArcsecPerRad = 180.0 * 3600.0 / std::numbers::pi;
 // Bright detections tried per hypothesis before it is verified, and hits it needs among them.
-constexpr std::size_t kQuickTries = 4;
+constexpr std::size_t kQuickTries = 6;
 constexpr std::size_t kQuickHits = 2;
 // A two-star attitude errs in roll and scale by about (pair error) / (pair length); its
 // prediction of a third star is given this many match tolerances at most.
@@ -64,7 +64,7 @@ std::string_view to_string(IdentificationError error) {
 
 bool IdentifierConfig::valid() const {
   return focal_tolerance >= 0.0 && focal_tolerance < 0.2 && match_tolerance_px > 0.0 &&
-         tracking_tolerance_px >= match_tolerance_px && pattern_detections >= kQuickTries &&
+         tracking_tolerance_px >= match_tolerance_px && pattern_detections + 2 >= kQuickTries &&
          pattern_detections <= kMaxPatternDetections && pattern_margin >= 1.0 &&
          min_pair_separation_px >= 0.0 && min_matches >= kFittedStars + kQuickHits &&
          max_false_match_probability > 0.0 && max_false_match_probability < 1.0 &&
@@ -180,12 +180,22 @@ void StarIdentifier::match_all(const Eigen::Matrix3d& r_cam_from_cat, double foc
 AttitudeFit StarIdentifier::refine(Matches& matches, double focal_scale, double tolerance_px) {
   AttitudeFit fit =
       fit_attitude_and_scale(matches.span(), detections_, candidates_, camera_, focal_scale);
-  constexpr int kRounds = 2;
-  for (int round = 0; round < kRounds; ++round) {
-    match_all(fit.r_cam_from_cat, fit.focal_scale, tolerance_px, matches);
+  // A fit to a few clustered stars extrapolates poorly to the frame's far side: rematch and
+  // refit until the match set stops growing, so that the fit spans the whole frame. The first
+  // rounds use a wider disc to reach stars the early fit misplaces.
+  constexpr int kMaxRounds = 8;
+  constexpr int kWideRounds = 2;
+  constexpr double kWideFactor = 2.0;
+  std::size_t previous = 0;
+  for (int round = 0; round < kMaxRounds; ++round) {
+    const bool wide = round < kWideRounds;
+    match_all(fit.r_cam_from_cat, fit.focal_scale, wide ? kWideFactor * tolerance_px : tolerance_px,
+              matches);
     if (matches.size() <= kFittedStars) break;
     fit =
         fit_attitude_and_scale(matches.span(), detections_, candidates_, camera_, fit.focal_scale);
+    if (!wide && matches.size() == previous) break;
+    previous = matches.size();
   }
   return fit;
 }
@@ -267,10 +277,12 @@ Status<IdentificationError> StarIdentifier::identify(std::span<const CatalogCand
 
   // Pattern detections at nominal focal length, as (x / F_x, y / F_y): a focal scale s gives
   // the direction normalize(x / F_x, y / F_y, s).
+  // The pair's two stars plus kQuickTries checks: two detections beyond the pattern ones.
   const std::size_t np = std::min(config_.pattern_detections, detections_used_);
-  std::array<Eigen::Vector2d, kMaxPatternDetections> plane{};
-  std::array<Eigen::Vector2d, kMaxPatternDetections> pixel{};
-  for (std::size_t r = 0; r < np; ++r) {
+  const std::size_t nq = std::min(np + 2, detections_used_);
+  std::array<Eigen::Vector2d, kMaxPatternDetections + 2> plane{};
+  std::array<Eigen::Vector2d, kMaxPatternDetections + 2> pixel{};
+  for (std::size_t r = 0; r < nq; ++r) {
     const Detection& d = detections_[by_flux_[r]];
     plane[r] = {d.x_px / camera_.focal_x_px, d.y_px / camera_.focal_y_px};
     pixel[r] = {d.x_px, d.y_px};
@@ -297,7 +309,7 @@ Status<IdentificationError> StarIdentifier::identify(std::span<const CatalogCand
       std::array<std::size_t, kQuickTries> checks{};
       std::array<double, kQuickTries> check_tol_px{};
       std::size_t check_count = 0;
-      for (std::size_t r = 0; r < np && check_count < kQuickTries; ++r) {
+      for (std::size_t r = 0; r < nq && check_count < kQuickTries; ++r) {
         if (r == m || r == n) continue;
         const double lever = (pixel[r] - mid_px).norm() / separation_px;
         checks[check_count] = r;
