@@ -44,6 +44,8 @@ namespace {
 
 constexpr double kRadPerArcsec = std::numbers::pi / (180.0 * 3600.0);
 constexpr double kRadPerMas = kRadPerArcsec / 1000.0;
+constexpr int kFirstUtcYear = 1960;
+constexpr double kFirstUtcJd = 2436934.5;  // 1960-01-01T00:00:00
 
 // ERFA's astrometry functions take eraASTROM* but only read it (ERFA 2.0 is not const-correct).
 eraASTROM* erfa_arg(const eraASTROM& astrom) { return const_cast<eraASTROM*>(&astrom); }
@@ -67,7 +69,8 @@ bool read_digits(std::string_view text, std::size_t pos, std::size_t digits, int
 
 Result<UtcInstant, AstrometryError> utc_from_calendar(int year, int month, int day, int hour,
                                                       int minute, double second) {
-  if (!std::isfinite(second)) return AstrometryError::kBadDate;
+  // UTC with leap seconds starts in 1960; ERFA only flags earlier years as dubious.
+  if (!std::isfinite(second) || year < kFirstUtcYear) return AstrometryError::kBadDate;
   UtcInstant utc;
   const int status = eraDtf2d("UTC", year, month, day, hour, minute, second, &utc.jd1, &utc.jd2);
   // +1 is ERFA's dubious-year warning (left to ObservedPlaceContext::init); +2 and +3 mean a
@@ -78,7 +81,7 @@ Result<UtcInstant, AstrometryError> utc_from_calendar(int year, int month, int d
 
 Result<UtcInstant, AstrometryError> parse_utc_iso8601(std::string_view text) {
   int year = 0, month = 0, day = 0, hour = 0, minute = 0, whole_second = 0;
-  if (!read_digits(text, 0, 4, year) || text.size() < 21 || text[4] != '-' ||
+  if (!read_digits(text, 0, 4, year) || text.size() < 20 || text[4] != '-' ||
       !read_digits(text, 5, 2, month) || text[7] != '-' || !read_digits(text, 8, 2, day) ||
       text[10] != 'T' || !read_digits(text, 11, 2, hour) || text[13] != ':' ||
       !read_digits(text, 14, 2, minute) || text[16] != ':' ||
@@ -123,7 +126,9 @@ Status<AstrometryError> ObservedPlaceContext::init(const ObservingConditions& co
   if (!in_range(weather.relative_humidity, 0.0, 1.0)) return AstrometryError::kBadHumidity;
   if (!in_range(weather.wavelength_um, 0.3, 2.0)) return AstrometryError::kBadWavelength;
   const UtcInstant utc = conditions.utc;
-  if (!std::isfinite(utc.jd1) || !std::isfinite(utc.jd2)) return AstrometryError::kBadDate;
+  if (!std::isfinite(utc.jd1) || !std::isfinite(utc.jd2) || utc.jd1 + utc.jd2 < kFirstUtcJd) {
+    return AstrometryError::kBadDate;
+  }
 
   const int status =
       eraApco13(utc.jd1, utc.jd2, earth.dut1_s, site.east_longitude_rad, site.latitude_rad,

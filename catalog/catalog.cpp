@@ -228,7 +228,7 @@ struct BrighterFirst {
   }
 };
 
-// Angle in radians to (wrapped) RA units, rounded outward by `margin` units.
+// Angle in radians to angle units, rounded down.
 std::int64_t to_units(double angle_rad) {
   return static_cast<std::int64_t>(std::floor(angle_rad / fmt::kRadPerUnit));
 }
@@ -249,9 +249,10 @@ Result<ConeSearchResult, CatalogError> CatalogView::cone_search(const Eigen::Vec
   const Eigen::Vector3d dir = dir_icrs / norm;
   const double dec0 = std::asin(std::clamp(dir.z(), -1.0, 1.0));
   const double ra0 = std::atan2(dir.y(), dir.x());
-  const double sin_dec0 = std::sin(dec0);
   const double cos_dec0 = std::cos(dec0);
-  const double cos_radius = std::cos(radius_rad);
+  // Haversine test, exact to rounding even for radii of a few mas (a cosine test is not).
+  const double sin_half_radius = std::sin(radius_rad / 2);
+  const double hav_radius = sin_half_radius * sin_half_radius;
 
   // Prefilter box in integer units, widened by a few units against rounding.
   constexpr std::int64_t kMargin = 4;
@@ -315,10 +316,11 @@ Result<ConeSearchResult, CatalogError> CatalogView::cone_search(const Eigen::Vec
           if (std::abs(std::int64_t{d_ra}) > ra_half_units) continue;
         }
         const double dec = dec_units * fmt::kRadPerUnit;
-        const double d_ra_rad = ra_units * fmt::kRadPerUnit - ra0;
-        const double cos_angle =
-            std::sin(dec) * sin_dec0 + std::cos(dec) * cos_dec0 * std::cos(d_ra_rad);
-        if (cos_angle < cos_radius) continue;
+        const double sin_half_d_dec = std::sin((dec - dec0) / 2);
+        const double sin_half_d_ra = std::sin((ra_units * fmt::kRadPerUnit - ra0) / 2);
+        const double hav = sin_half_d_dec * sin_half_d_dec +
+                           std::cos(dec) * cos_dec0 * sin_half_d_ra * sin_half_d_ra;
+        if (hav > hav_radius) continue;
         offer(id, cell, fmt::kVmagOffset + std::to_integer<int>(rec[8]) * fmt::kVmagStep);
       }
     }
