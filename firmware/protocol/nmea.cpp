@@ -159,6 +159,10 @@ std::optional<std::string_view> LineAssembler::push(std::byte byte) {
 
 void SentenceWriter::append(std::string_view text) {
   if (error_) return;
+  if (length_ + text.size() > kMaxSentenceChars) {
+    error_ = NmeaError::kTooLong;
+    return;
+  }
   if (length_ + text.size() > out_.size()) {
     error_ = NmeaError::kBufferTooSmall;
     return;
@@ -268,7 +272,6 @@ Result<std::string_view, NmeaError> SentenceWriter::finish() {
   const char tail[] = {'*', kHexDigits[sum >> 4], kHexDigits[sum & 0x0F], '\r', '\n'};
   append(std::string_view(tail, sizeof(tail)));
   if (error_) return *error_;
-  if (length_ > kMaxSentenceChars) return NmeaError::kTooLong;
   return std::string_view(out_.data(), length_);
 }
 

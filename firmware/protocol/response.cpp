@@ -1,5 +1,7 @@
 #include "firmware/protocol/response.h"
 
+#include <cmath>
+
 #include "firmware/protocol/access_policy.h"
 
 namespace zenith::firmware::protocol {
@@ -21,6 +23,13 @@ void add_free_text(SentenceWriter& writer, std::string_view text) {
     clean[i] = reserved ? ' ' : c;
   }
   writer.add(std::string_view(clean, length));
+}
+
+// A heading rounded to `decimals` and kept in [0, 360): 359.9999 at 2 decimals is 0.00.
+double wrapped_heading_deg(double heading_deg, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  const double rounded = std::round(heading_deg * scale) / scale;
+  return rounded >= 360.0 ? rounded - 360.0 : rounded;
 }
 
 void begin_ack(SentenceWriter& writer, CommandId id) {
@@ -103,7 +112,7 @@ SentenceResult write_att(std::span<char> out, const AttitudeReport& r, int angle
   writer.add("ATT");
   writer.add_time_of_day(r.utc_seconds_of_day);
   if (r.has_angles()) {
-    writer.add_fixed(r.heading_deg, angle_decimals);
+    writer.add_fixed(wrapped_heading_deg(r.heading_deg, angle_decimals), angle_decimals);
     writer.add_fixed(r.pitch_deg, angle_decimals);
     writer.add_fixed(r.roll_deg, angle_decimals);
     writer.add_fixed(r.sigma_heading_deg, sigma_decimals);
@@ -212,7 +221,7 @@ SentenceResult format_hdt(std::span<char> out, const AttitudeReport& report) {
   SentenceWriter writer(out);
   writer.begin("HEHDT");
   if (report.status == AttitudeStatus::kBase) {
-    writer.add_fixed(report.heading_deg, 3);
+    writer.add_fixed(wrapped_heading_deg(report.heading_deg, 3), 3);
   } else {
     writer.add_empty();
   }
@@ -224,7 +233,7 @@ SentenceResult format_ths(std::span<char> out, const AttitudeReport& report) {
   SentenceWriter writer(out);
   writer.begin("HETHS");
   if (report.status == AttitudeStatus::kBase) {
-    writer.add_fixed(report.heading_deg, 3);
+    writer.add_fixed(wrapped_heading_deg(report.heading_deg, 3), 3);
     writer.add("A");
   } else {
     writer.add_empty();
@@ -238,7 +247,7 @@ SentenceResult format_pashr(std::span<char> out, const AttitudeReport& report) {
   SentenceWriter writer(out);
   writer.begin("PASHR");
   writer.add_time_of_day(report.utc_seconds_of_day);
-  writer.add_fixed(report.heading_deg, 3);
+  writer.add_fixed(wrapped_heading_deg(report.heading_deg, 3), 3);
   writer.add("T");
   writer.add_fixed(report.roll_deg, 3, true);
   writer.add_fixed(report.pitch_deg, 3, true);

@@ -1,0 +1,161 @@
+// Response formatters: ACK/NAK, calibration reports and the per-frame attitude sentences.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <string>
+
+#include "firmware/protocol/response.h"
+#include "tests/firmware/protocol_test_util.h"
+
+namespace zenith::firmware::protocol {
+namespace {
+
+using testing::with_checksum;
+
+std::string line(const SentenceResult& result) {
+  EXPECT_TRUE(result.ok());
+  return result.ok() ? std::string(*result) : std::string();
+}
+
+std::string expected(std::string_view body) { return with_checksum(body) + "\r\n"; }
+
+Command command_of(std::string_view body) {
+  const std::string text = with_checksum(body);
+  const auto sentence = parse_sentence(text);
+  EXPECT_TRUE(sentence.ok());
+  const auto command = parse_command(*sentence);
+  EXPECT_TRUE(command.ok()) << body;
+  return command.ok() ? *command : Command{};
+}
+
+class ResponseTest : public ::testing::Test {
+ protected:
+  std::array<char, kMaxSentenceChars> buffer_{};
+};
+
+TEST_F(ResponseTest, AckEchoesTheSettingInEffect) {
+  Settings settings;
+  const Command set = command_of("PZEN,SET,WEATHER,1013.25,15.5,0.4");
+  ASSERT_TRUE(apply_setting(set, settings));
+  EXPECT_EQ(line(format_ack(buffer_, set, settings)),
+            expected("PZEN,ACK,SET.WEATHER,1013.25,15.50,0.400"));
+  EXPECT_EQ(line(format_ack(buffer_, command_of("PZEN,GET,WEATHER"), settings)),
+            expected("PZEN,ACK,GET.WEATHER,1013.25,15.50,0.400"));
+  EXPECT_EQ(line(format_ack(buffer_, command_of("PZEN,GET,OUTPUT"), settings)),
+            expected("PZEN,ACK,GET.OUTPUT,ATT"));
+  EXPECT_EQ(line(format_ack(buffer_, command_of("PZEN,GET,SITE"), settings)),
+            expected("PZEN,ACK,GET.SITE,0.0000000,0.0000000,0.00"));
+}
+
+TEST_F(ResponseTest, AckOfUnlockAndCalibrationCommands) {
+  const Settings settings;
+  EXPECT_EQ(line(format_ack(buffer_, command_of("PZEN,UNLOCK,1234"), settings)),
+            expected("PZEN,ACK,UNLOCK,600"));
+  EXPECT_EQ(line(format_ack(buffer_, command_of("PZEN,CAL,FACTORY,14,20,5"), settings)),
+            expected("PZEN,ACK,CAL.FACTORY,14,20,5.000"));
+  EXPECT_EQ(line(format_ack(buffer_, command_of("PZEN,CAL,ABORT"), settings)),
+            expected("PZEN,ACK,CAL.ABORT"));
+}
+
+TEST_F(ResponseTest, NakCarriesNameCodeAndText) {
+  EXPECT_EQ(line(format_nak(buffer_, CommandId::kCalFactory, NakCode::kLocked)),
+            expected("PZEN,NAK,CAL.FACTORY,5,locked: UNLOCK first"));
+  EXPECT_EQ(line(format_nak(buffer_, CommandId::kUnknown, NakCode::kUnknownCommand)),
+            expected("PZEN,NAK,UNKNOWN,1,unknown command"));
+}
+
+TEST_F(ResponseTest, EveryNakCodeFits) {
+  for (int code = 1; code <= 14; ++code) {
+    const auto nak = format_nak(buffer_, CommandId::kGetOptics, static_cast<NakCode>(code));
+    ASSERT_TRUE(nak.ok()) << code;
+    EXPECT_TRUE(parse_sentence(*nak).ok());
+  }
+}
+
+TEST_F(ResponseTest, CalibrationReports) {
+  EXPECT_EQ(line(format_cal_done(buffer_, {true, 187, 1.234, 0.987, ""})),
+            expected("PZEN,CAL,DONE,1,187,1.23,0.99"));
+  EXPECT_EQ(line(format_cal_done(buffer_, {false, 4, 0.0, 0.0, "too few stars, need 6"})),
+            expected("PZEN,CAL,DONE,0,4,0.00,0.00,too few stars  need 6"));
+  // A long reason is clipped to the 82-character limit.
+  const auto clipped = format_cal_done(buffer_, {false, 0, 0, 0, std::string(200, 'x')});
+  ASSERT_TRUE(clipped.ok());
+  EXPECT_EQ(clipped->size(), kMaxSentenceChars);
+  EXPECT_EQ(line(format_cal_status(buffer_, {CalibrationKind::kSelf, 3, 20, 41})),
+            expected("PZEN,ACK,CAL.STATUS,SELF,3,20,41"));
+  EXPECT_EQ(
+      line(format_cal_get(buffer_, {CalibrationKind::kFactory, 7,
+                                    CalibrationModel::kFourteenParameter, 350, 0.82, 0.77, 14})),
+      expected("PZEN,ACK,CAL.GET,FACTORY,7,14,350,0.82,0.77,14"));
+  EXPECT_EQ(line(format_cal_param(buffer_, 7, 3, -1.25e-5)),
+            expected("PZEN,CAL,PARAM,7,3,-1.250000000e-05"));
+}
+
+AttitudeReport sample_report() {
+  AttitudeReport r;
+  r.utc_seconds_of_day = 11 * 3600 + 53 * 60 + 39.343;
+  r.heading_deg = 123.45678;
+  r.pitch_deg = -1.23456;
+  r.roll_deg = 0.54321;
+  r.sigma_heading_deg = 0.00123;
+  r.sigma_pitch_deg = 0.00046;
+  r.sigma_roll_deg = 0.00067;
+  r.stars = 12;
+  r.calibration_sequence = 3;
+  r.status = AttitudeStatus::kBase;
+  return r;
+}
+
+TEST_F(ResponseTest, AttitudeSentences) {
+  const AttitudeReport r = sample_report();
+  EXPECT_EQ(line(format_att(buffer_, r)),
+            expected("PZEN,ATT,115339.343,123.4568,-1.2346,0.5432,0.0012,0.0005,0.0007,12,3,0"));
+  EXPECT_EQ(line(format_hdt(buffer_, r)), expected("HEHDT,123.457,T"));
+  EXPECT_EQ(line(format_ths(buffer_, r)), expected("HETHS,123.457,A"));
+  EXPECT_EQ(line(format_pashr(buffer_, r)),
+            expected("PASHR,115339.343,123.457,T,+0.543,-1.235,,0.001,0.000,0.001,,3"));
+}
+
+TEST_F(ResponseTest, CameraAttitudeIsFlaggedAndNotAHeading) {
+  AttitudeReport r = sample_report();
+  r.status = AttitudeStatus::kCamera;
+  r.calibration_sequence = 0;
+  EXPECT_EQ(line(format_att(buffer_, r)),
+            expected("PZEN,ATT,115339.343,123.4568,-1.2346,0.5432,0.0012,0.0005,0.0007,12,0,1"));
+  EXPECT_EQ(line(format_hdt(buffer_, r)), expected("HEHDT,,T"));
+  EXPECT_EQ(line(format_ths(buffer_, r)), expected("HETHS,,V"));
+  EXPECT_EQ(line(format_pashr(buffer_, r)).substr(0, 60).find(",2*"), std::string::npos);
+  EXPECT_NE(line(format_pashr(buffer_, r)).find(",,2*"), std::string::npos);
+}
+
+TEST_F(ResponseTest, NoSolutionHasEmptyAngles) {
+  AttitudeReport r = sample_report();
+  r.status = AttitudeStatus::kNoSolution;
+  r.stars = 1;
+  EXPECT_EQ(line(format_att(buffer_, r)), expected("PZEN,ATT,115339.343,,,,,,,1,3,2"));
+  EXPECT_FALSE(format_pashr(buffer_, r).ok());
+}
+
+TEST_F(ResponseTest, LongestAttitudeStillFitsByDroppingDecimals) {
+  AttitudeReport r = sample_report();
+  r.utc_seconds_of_day = 86399.999;
+  r.heading_deg = 359.99991;
+  r.pitch_deg = -89.99991;
+  r.roll_deg = -179.99991;
+  r.sigma_heading_deg = 99.9999;
+  r.sigma_pitch_deg = 99.9999;
+  r.sigma_roll_deg = 99.9999;
+  r.stars = 999;
+  r.calibration_sequence = 4294967295u;
+  const auto att = format_att(buffer_, r);
+  ASSERT_TRUE(att.ok());
+  EXPECT_LE(att->size(), kMaxSentenceChars);
+  const auto parsed = parse_sentence(*att);
+  ASSERT_TRUE(parsed.ok());
+  EXPECT_EQ(parsed->fields.size(), 11u);
+  EXPECT_EQ(parsed->fields[9], "4294967295");
+  EXPECT_EQ(parsed->fields[2], "0.00");  // 359.99991 rounded to 2 decimals wraps to 0
+}
+
+}  // namespace
+}  // namespace zenith::firmware::protocol
