@@ -1,0 +1,170 @@
+// firmware/PROTOCOL.md is tested: every example line in its code blocks must be a valid
+// sentence that its parser accepts, and what the formatters write must appear there verbatim.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "firmware/protocol/command.h"
+#include "firmware/protocol/input_sentences.h"
+#include "firmware/protocol/response.h"
+
+namespace zenith::firmware::protocol {
+namespace {
+
+std::string read_document() {
+  const char* root = std::getenv("ZENITH_SOURCE_DIR");
+  const std::string path = std::string(root != nullptr ? root : ".") + "/firmware/PROTOCOL.md";
+  std::ifstream file(path);
+  EXPECT_TRUE(file.good()) << "cannot open " << path << " (set ZENITH_SOURCE_DIR)";
+  std::stringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+// The lines starting with '$' inside ``` blocks.
+std::vector<std::string> example_lines(const std::string& document) {
+  std::vector<std::string> lines;
+  std::istringstream in(document);
+  std::string line;
+  bool in_block = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("```", 0) == 0) {
+      in_block = !in_block;
+    } else if (in_block && !line.empty() && line[0] == '$') {
+      lines.push_back(line);
+    }
+  }
+  return lines;
+}
+
+bool is_response(const Sentence& s) {
+  if (s.fields.empty()) return false;
+  const std::string_view first = s.fields[0];
+  if (first == "ACK" || first == "NAK" || first == "ATT") return true;
+  return first == "CAL" && s.fields.size() > 1 && (s.fields[1] == "DONE" || s.fields[1] == "PARAM");
+}
+
+TEST(ProtocolDocumentTest, EveryExampleIsAcceptedByItsParser) {
+  const auto lines = example_lines(read_document());
+  ASSERT_GE(lines.size(), 40u);
+  for (const std::string& line : lines) {
+    const auto sentence = parse_sentence(line);
+    ASSERT_TRUE(sentence.ok()) << line << ": " << to_string(sentence.error());
+    bool accepted = true;
+    switch (sentence->type) {
+      case SentenceType::kZda:
+        accepted = parse_zda(*sentence).ok();
+        break;
+      case SentenceType::kRmc:
+        accepted = parse_rmc(*sentence).ok();
+        break;
+      case SentenceType::kGga:
+        accepted = parse_gga(*sentence).ok();
+        break;
+      case SentenceType::kPashr:
+        accepted = parse_pashr(*sentence).ok();
+        break;
+      case SentenceType::kPrdid:
+        accepted = parse_prdid(*sentence).ok();
+        break;
+      case SentenceType::kPzen:
+        accepted = is_response(*sentence) || parse_command(*sentence).ok();
+        break;
+      case SentenceType::kUnknown:
+        accepted = sentence->address == "HEHDT" || sentence->address == "HETHS";
+        break;
+    }
+    EXPECT_TRUE(accepted) << line;
+  }
+}
+
+class ProtocolDocumentFormatTest : public ::testing::Test {
+ protected:
+  void expect_documented(const SentenceResult& result) {
+    ASSERT_TRUE(result.ok());
+    std::string line(*result);
+    ASSERT_GE(line.size(), 2u);
+    line.resize(line.size() - 2);  // without CR LF
+    EXPECT_NE(document_.find("\n" + line + "\n"), std::string::npos)
+        << line << " is not in PROTOCOL.md";
+  }
+  Command command_of(const char* line) {
+    const auto sentence = parse_sentence(line);
+    EXPECT_TRUE(sentence.ok()) << line;
+    const auto command = parse_command(*sentence);
+    EXPECT_TRUE(command.ok()) << line;
+    return command.ok() ? *command : Command{};
+  }
+
+  const std::string document_ = read_document();
+  std::array<char, kMaxSentenceChars> buffer_{};
+};
+
+TEST_F(ProtocolDocumentFormatTest, ResponsesAreWrittenAsDocumented) {
+  Settings settings;
+  const std::string unlock = "$PZEN,UNLOCK,1234*15";
+  ASSERT_NE(document_.find(unlock), std::string::npos);
+  expect_documented(format_ack(buffer_, command_of(unlock.c_str()), settings));
+  expect_documented(format_ack(buffer_, command_of("$PZEN,CAL,FACTORY,14,20,5*05"), settings));
+  const Command weather = command_of("$PZEN,SET,WEATHER,1013.25,15.5,0.4*28");
+  ASSERT_TRUE(apply_setting(weather, settings));
+  expect_documented(format_ack(buffer_, weather, settings));
+  expect_documented(format_ack(buffer_, command_of("$PZEN,GET,OUTPUT*48"), Settings{}));
+  expect_documented(format_cal_status(buffer_, {CalibrationKind::kSelf, 3, 20, 41}));
+  expect_documented(format_cal_get(
+      buffer_,
+      {CalibrationKind::kFactory, 7, CalibrationModel::kFourteenParameter, 350, 0.82, 0.77, 14}));
+  expect_documented(format_cal_param(buffer_, 7, 3, -1.25e-5));
+  expect_documented(format_nak(buffer_, CommandId::kCalFactory, NakCode::kLocked));
+  expect_documented(format_nak(buffer_, CommandId::kUnknown, NakCode::kUnknownCommand));
+  expect_documented(format_cal_done(buffer_, {true, 187, 1.234, 0.987, ""}));
+  expect_documented(format_cal_done(buffer_, {false, 4, 0.0, 0.0, "too few stars, need 6"}));
+}
+
+TEST_F(ProtocolDocumentFormatTest, FrameOutputIsWrittenAsDocumented) {
+  AttitudeReport r;
+  r.utc_seconds_of_day = 11 * 3600 + 53 * 60 + 39.343;
+  r.heading_deg = 123.45678;
+  r.pitch_deg = -1.23456;
+  r.roll_deg = 0.54321;
+  r.sigma_heading_deg = 0.00123;
+  r.sigma_pitch_deg = 0.00046;
+  r.sigma_roll_deg = 0.00067;
+  r.stars = 12;
+  r.calibration_sequence = 3;
+  r.status = AttitudeStatus::kBase;
+  expect_documented(format_att(buffer_, r));
+  expect_documented(format_hdt(buffer_, r));
+  expect_documented(format_ths(buffer_, r));
+  expect_documented(format_pashr(buffer_, r));
+  AttitudeReport camera = r;
+  camera.status = AttitudeStatus::kCamera;
+  camera.calibration_sequence = 0;
+  expect_documented(format_att(buffer_, camera));
+  expect_documented(format_hdt(buffer_, camera));
+  expect_documented(format_ths(buffer_, camera));
+  AttitudeReport none = r;
+  none.status = AttitudeStatus::kNoSolution;
+  none.stars = 1;
+  expect_documented(format_att(buffer_, none));
+}
+
+TEST_F(ProtocolDocumentFormatTest, EveryNakCodeAndAttitudeStatusIsDocumented) {
+  for (int code = static_cast<int>(NakCode::kUnknownCommand);
+       code <= static_cast<int>(NakCode::kInternal); ++code) {
+    EXPECT_NE(document_.find("\n| " + std::to_string(code) + " | "), std::string::npos)
+        << "NAK code " << code;
+  }
+  for (int status = 0; status <= static_cast<int>(AttitudeStatus::kCameraFault); ++status) {
+    EXPECT_NE(document_.find("\n| " + std::to_string(status) + " | "), std::string::npos)
+        << "ATT status " << status;
+  }
+}
+
+}  // namespace
+}  // namespace zenith::firmware::protocol
