@@ -1,0 +1,672 @@
+#include "firmware/daemon/daemon.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <numbers>
+
+#include "calib/frames.h"
+#include "firmware/sim/sky_scene_provider.h"
+
+namespace zenith::firmware::daemon {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kRadToArcsec = 180.0 / std::numbers::pi * 3600.0;
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+constexpr double kSecondsPerDay = 86400.0;
+
+// Logs one line to stderr (only for events, never per frame).
+__attribute__((format(printf, 1, 2))) void log_event(const char* format, ...) {
+  std::va_list args;
+  va_start(args, format);
+  std::fputs("zenithd: ", stderr);
+  std::vfprintf(stderr, format, args);
+  std::fputc('\n', stderr);
+  va_end(args);
+}
+
+// Days since 1970-01-01 of a proleptic Gregorian date (Hinnant's days_from_civil).
+std::int64_t days_from_civil(int year, int month, int day) {
+  year -= month <= 2 ? 1 : 0;
+  const int era = (year >= 0 ? year : year - 399) / 400;
+  const int year_of_era = year - era * 400;
+  const int day_of_year = (153 * (month + (month > 2 ? -3 : 9)) + 2) / 5 + day - 1;
+  const int day_of_era = year_of_era * 365 + year_of_era / 4 - year_of_era / 100 + day_of_year;
+  return std::int64_t{era} * 146097 + day_of_era - 719468;
+}
+
+double seconds_of_day(std::int64_t utc_unix_ns) {
+  constexpr std::int64_t kNsPerDay = 86'400 * kNsPerS;
+  std::int64_t rest = utc_unix_ns % kNsPerDay;
+  if (rest < 0) rest += kNsPerDay;
+  return static_cast<double>(rest) * 1e-9;
+}
+
+Eigen::Matrix3d r_base_from_ned_deg(double heading_deg, double pitch_deg, double roll_deg) {
+  return calib::r_base_from_ned({heading_deg * kDeg, pitch_deg * kDeg, roll_deg * kDeg});
+}
+
+protocol::NakCode nak_of(store::StoreError error) {
+  switch (error) {
+    case store::StoreError::kNoCalibration:
+      return protocol::NakCode::kNoCalibration;
+    case store::StoreError::kNoPrevious:
+      return protocol::NakCode::kNoPrevious;
+    default:
+      return protocol::NakCode::kStoreFailed;
+  }
+}
+
+}  // namespace
+
+const char* to_string(DaemonError error) {
+  switch (error) {
+    case DaemonError::kStore:
+      return "calibration store could not be mounted";
+    case DaemonError::kCamera:
+      return "camera did not start";
+  }
+  return "unknown error";
+}
+
+const char* to_string(DaemonState state) {
+  switch (state) {
+    case DaemonState::kIdle:
+      return "idle";
+    case DaemonState::kTracking:
+      return "tracking";
+    case DaemonState::kCalibrating:
+      return "calibrating";
+    case DaemonState::kLost:
+      return "lost";
+    case DaemonState::kCameraFault:
+      return "camera fault";
+  }
+  return "unknown";
+}
+
+Daemon::Daemon(const catalog::CatalogView& catalog, hal::Camera& camera, hal::SerialPort& serial,
+               hal::Flash& flash, const hal::Clock& clock, const DaemonConfig& config)
+    : catalog_(catalog),
+      camera_(camera),
+      serial_(serial),
+      clock_(clock),
+      config_(config),
+      store_(flash),
+      pipeline_(catalog_, config.pipeline) {
+  const calib::Optics& o = config.pipeline.optics;
+  settings_.optics.focal_length_mm = o.focal_length_mm;
+  settings_.optics.pixel_pitch_x_um = o.pixel_pitch_x_mm * 1000.0;
+  settings_.optics.pixel_pitch_y_um = o.pixel_pitch_y_mm * 1000.0;
+  params_.optics = o;
+}
+
+Status<DaemonError> Daemon::start() {
+  const auto mounted = store_.mount();
+  if (!mounted.ok()) {
+    if (mounted.error() != store::StoreError::kFlash) {
+      log_event("flash: %s", store::to_string(mounted.error()));
+      return DaemonError::kStore;
+    }
+    log_event("flash: a slot could not be read (%s); using the others",
+              hal::to_string(store_.last_flash_error()));
+  }
+  const auto key = store_.load_maintenance_key();
+  if (key.ok()) {
+    policy_.set_key(*key);
+  } else {
+    log_event("no maintenance code stored: UNLOCK is refused");
+  }
+  load_active_calibration();
+  const hal::HalError started = camera_.start();
+  if (started != hal::HalError::kNone) {
+    log_event("camera: %s", hal::to_string(started));
+    return DaemonError::kCamera;
+  }
+  return Status<DaemonError>::success();
+}
+
+void Daemon::stop() { camera_.stop(); }
+
+StepOutcome Daemon::step() {
+  // In a camera fault the serial wait paces the restarts.
+  poll_serial(state_ == DaemonState::kCameraFault ? config_.camera_timeout_ms
+                                                  : config_.serial_timeout_ms);
+  if (serial_lost_) return StepOutcome::kSerialLost;
+  if (state_ == DaemonState::kCameraFault) {
+    camera_.stop();
+    ++counters_.camera_restarts;
+    const hal::HalError restarted = camera_.start();
+    if (restarted != hal::HalError::kNone) {
+      ++consecutive_failed_restarts_;
+      log_event("camera restart failed: %s", hal::to_string(restarted));
+      return consecutive_failed_restarts_ >= config_.max_failed_restarts ? StepOutcome::kCameraLost
+                                                                         : StepOutcome::kContinue;
+    }
+    log_event("camera restarted");
+    state_ = DaemonState::kIdle;
+    consecutive_camera_errors_ = 0;
+    consecutive_failed_restarts_ = 0;
+  }
+  hal::FrameView frame;
+  const hal::HalError got = camera_.next_frame(frame, config_.camera_timeout_ms);
+  switch (got) {
+    case hal::HalError::kNone:
+      process_frame(frame);
+      camera_.release_frame();
+      break;
+    case hal::HalError::kTimeout:
+    case hal::HalError::kWouldBlock:
+    case hal::HalError::kInterrupted:
+      break;
+    case hal::HalError::kEndOfStream:
+      log_event("camera: end of stream after %llu frames",
+                static_cast<unsigned long long>(counters_.frames));
+      return StepOutcome::kFinished;
+    default:
+      camera_failed(got);
+      break;
+  }
+  if (config_.max_frames != 0 && counters_.frames >= config_.max_frames) {
+    return StepOutcome::kFinished;
+  }
+  return StepOutcome::kContinue;
+}
+
+// ---------------------------------------------------------------------------- serial input
+
+void Daemon::poll_serial(int timeout_ms) {
+  if (!serial_open_) return;
+  for (int chunk = 0; chunk < kMaxSerialChunksPerStep; ++chunk) {
+    std::size_t bytes = 0;
+    const hal::HalError error = serial_.read(read_buffer_, bytes, timeout_ms);
+    for (std::size_t i = 0; i < bytes; ++i) {
+      if (const auto line = assembler_.push(read_buffer_[i])) handle_line(*line);
+    }
+    if (error == hal::HalError::kEndOfStream) {
+      log_event("serial: end of input; running on without it");
+      serial_open_ = false;
+      return;
+    }
+    if (error == hal::HalError::kDeviceLost) {
+      log_event("serial: line lost");
+      serial_lost_ = true;
+      return;
+    }
+    if (error != hal::HalError::kNone || bytes == 0) return;
+    timeout_ms = 0;  // take what is already there, do not wait again
+  }
+}
+
+void Daemon::handle_line(std::string_view line) {
+  const auto sentence = protocol::parse_sentence(line);
+  if (!sentence.ok()) {
+    ++counters_.rejected_sentences;
+    return;
+  }
+  const protocol::Sentence& s = *sentence;
+  bool parsed = true;
+  switch (s.type) {
+    case protocol::SentenceType::kZda: {
+      const auto zda = protocol::parse_zda(s);
+      if ((parsed = zda.ok())) set_utc(zda->utc_date, zda->utc_time);
+      break;
+    }
+    case protocol::SentenceType::kRmc: {
+      const auto rmc = protocol::parse_rmc(s);
+      if ((parsed = rmc.ok()) && rmc->valid) {
+        set_utc(rmc->utc_date, rmc->utc_time);
+        if (rmc->position) {
+          settings_.site.latitude_deg = rmc->position->latitude_deg;
+          settings_.site.longitude_deg = rmc->position->longitude_deg;
+        }
+      }
+      break;
+    }
+    case protocol::SentenceType::kGga: {
+      const auto gga = protocol::parse_gga(s);
+      if ((parsed = gga.ok()) && gga->fix_quality > 0 && gga->position) {
+        settings_.site.latitude_deg = gga->position->latitude_deg;
+        settings_.site.longitude_deg = gga->position->longitude_deg;
+        settings_.site.height_m = gga->ellipsoidal_height_m();
+      }
+      break;
+    }
+    case protocol::SentenceType::kPashr: {
+      const auto a = protocol::parse_pashr(s);
+      if ((parsed = a.ok())) {
+        add_ins(r_base_from_ned_deg(a->heading_deg, a->pitch_deg, a->roll_deg),
+                a->utc_time.seconds_of_day());
+      }
+      break;
+    }
+    case protocol::SentenceType::kPrdid: {
+      const auto a = protocol::parse_prdid(s);
+      if ((parsed = a.ok())) {
+        // No time in the sentence: stamped at reception when GNSS time is known.
+        std::optional<double> stamp;
+        if (utc_minus_monotonic_ns_) {
+          stamp = seconds_of_day(clock_.monotonic_ns() + *utc_minus_monotonic_ns_);
+        }
+        add_ins(r_base_from_ned_deg(a->heading_deg, a->pitch_deg, a->roll_deg), stamp);
+      }
+      break;
+    }
+    case protocol::SentenceType::kPzen:
+      handle_command(s);
+      break;
+    case protocol::SentenceType::kUnknown:
+      break;
+  }
+  if (!parsed) ++counters_.rejected_sentences;
+}
+
+void Daemon::set_utc(const protocol::UtcDate& date, const protocol::UtcTimeOfDay& time) {
+  const std::int64_t days = days_from_civil(date.year, date.month, date.day);
+  const std::int64_t utc_ns = days * 86'400 * kNsPerS + std::llround(time.seconds_of_day() * 1e9);
+  utc_minus_monotonic_ns_ = utc_ns - clock_.monotonic_ns();
+}
+
+void Daemon::add_ins(const Eigen::Matrix3d& r_base_from_ned,
+                     std::optional<double> utc_seconds_of_day) {
+  latest_ins_ = r_base_from_ned;
+  InsSample& sample = ins_[ins_next_];
+  sample.r_base_from_ned = r_base_from_ned;
+  sample.timed = utc_seconds_of_day.has_value();
+  sample.utc_seconds_of_day = utc_seconds_of_day.value_or(0.0);
+  ins_next_ = (ins_next_ + 1) % kInsHistory;
+  ins_count_ = std::min(ins_count_ + 1, kInsHistory);
+}
+
+std::optional<Eigen::Matrix3d> Daemon::ins_at(double utc_seconds_of_day) const {
+  std::optional<Eigen::Matrix3d> best;
+  double best_offset_s = config_.max_ins_offset_s;
+  for (std::size_t i = 0; i < ins_count_; ++i) {
+    const InsSample& sample = ins_[i];
+    if (!sample.timed) continue;
+    const double offset_s =
+        std::abs(std::remainder(sample.utc_seconds_of_day - utc_seconds_of_day, kSecondsPerDay));
+    if (offset_s <= best_offset_s) {
+      best_offset_s = offset_s;
+      best = sample.r_base_from_ned;
+    }
+  }
+  return best;
+}
+
+Eigen::Matrix3d Daemon::prior_r_base_from_ned() const {
+  if (session_.kind() == protocol::CalibrationKind::kFactory) return factory_r_base_from_ned_;
+  if (latest_ins_) return *latest_ins_;
+  const protocol::BaseAttitudeDeg& b = settings_.base;
+  return r_base_from_ned_deg(b.heading_deg, b.pitch_deg, b.roll_deg);
+}
+
+// ---------------------------------------------------------------------------- commands
+
+void Daemon::nak(protocol::CommandId id, protocol::NakCode code) {
+  ++counters_.naks;
+  send(protocol::format_nak(out_, id, code));
+}
+
+void Daemon::handle_command(const protocol::Sentence& sentence) {
+  ++counters_.commands;
+  const auto parsed = protocol::parse_command(sentence);
+  if (!parsed.ok()) {
+    nak(protocol::identify_command(sentence), parsed.error());
+    return;
+  }
+  const protocol::Command& command = *parsed;
+  const std::int64_t now_ns = clock_.monotonic_ns();
+  if (const auto allowed = policy_.authorize(command.id, now_ns); !allowed.ok()) {
+    nak(command.id, allowed.error());
+    return;
+  }
+  switch (command.id) {
+    case protocol::CommandId::kUnlock: {
+      const auto unlocked = policy_.unlock(command.unlock_code(), now_ns);
+      if (!unlocked.ok()) {
+        log_event("UNLOCK refused: %s", protocol::to_string(unlocked.error()));
+        nak(command.id, unlocked.error());
+        return;
+      }
+      send(protocol::format_ack(out_, command, settings_));
+      return;
+    }
+    case protocol::CommandId::kCalFactory:
+    case protocol::CommandId::kCalSelf:
+    case protocol::CommandId::kCalStatus:
+    case protocol::CommandId::kCalAbort:
+    case protocol::CommandId::kCalGet:
+    case protocol::CommandId::kCalRestore:
+      handle_calibration_command(command);
+      return;
+    default:
+      if (command.id == protocol::CommandId::kSetOptics && session_.active()) {
+        nak(command.id, protocol::NakCode::kBusy);
+        return;
+      }
+      protocol::apply_setting(command, settings_);
+      send(protocol::format_ack(out_, command, settings_));
+      return;
+  }
+}
+
+void Daemon::handle_calibration_command(const protocol::Command& command) {
+  switch (command.id) {
+    case protocol::CommandId::kCalFactory:
+    case protocol::CommandId::kCalSelf: {
+      if (session_.active()) {
+        nak(command.id, protocol::NakCode::kBusy);
+        return;
+      }
+      const bool factory = command.id == protocol::CommandId::kCalFactory;
+      session_.begin(
+          factory ? protocol::CalibrationKind::kFactory : protocol::CalibrationKind::kSelf,
+          command.calibration);
+      const protocol::BaseAttitudeDeg& b = settings_.base;
+      factory_r_base_from_ned_ = r_base_from_ned_deg(b.heading_deg, b.pitch_deg, b.roll_deg);
+      state_ = DaemonState::kCalibrating;
+      log_event("%s calibration started: model %u, %u frames, spacing %.1f s",
+                factory ? "factory" : "self", static_cast<unsigned>(command.calibration.model),
+                static_cast<unsigned>(command.calibration.frames), command.calibration.spacing_s);
+      send(protocol::format_ack(out_, command, settings_));
+      return;
+    }
+    case protocol::CommandId::kCalStatus:
+      send(protocol::format_cal_status(out_, session_.progress()));
+      return;
+    case protocol::CommandId::kCalAbort: {
+      if (!session_.active()) {
+        nak(command.id, protocol::NakCode::kNotCalibrating);
+        return;
+      }
+      const protocol::CalibrationKind kind = session_.kind();
+      session_.end();
+      if (kind == protocol::CalibrationKind::kFactory) policy_.lock();
+      state_ = DaemonState::kIdle;
+      send(protocol::format_ack(out_, command, settings_));
+      calibration_failed(0, 0.0, 0.0, "aborted");
+      return;
+    }
+    case protocol::CommandId::kCalGet:
+      if (!calibrated_) {
+        nak(command.id, protocol::NakCode::kNoCalibration);
+        return;
+      }
+      send_calibration_get();
+      return;
+    case protocol::CommandId::kCalRestore: {
+      if (session_.active()) {
+        nak(command.id, protocol::NakCode::kBusy);
+        return;
+      }
+      const auto restored = store_.restore_previous();
+      if (!restored.ok()) {
+        log_event("CAL,RESTORE: %s", store::to_string(restored.error()));
+        nak(command.id, nak_of(restored.error()));
+        return;
+      }
+      load_active_calibration();
+      send(protocol::format_ack(out_, command, settings_));
+      return;
+    }
+    default:
+      return;
+  }
+}
+
+void Daemon::send_calibration_get() {
+  const bool fourteen = params_.model.model == calib::CalibrationModel::kFourteenParameter;
+  protocol::CalibrationSummary summary;
+  summary.kind = store_.active().origin == store::CalibrationOrigin::kSelf
+                     ? protocol::CalibrationKind::kSelf
+                     : protocol::CalibrationKind::kFactory;
+  summary.sequence = calibration_sequence_;
+  summary.model = fourteen ? protocol::CalibrationModel::kFourteenParameter
+                           : protocol::CalibrationModel::kSixParameter;
+  summary.stars_used = params_.stars_used;
+  // The record keeps the radial RMS in px; per axis it is 1/sqrt(2) of it, in arcsec at the
+  // nominal plate scale.
+  const double focal_px =
+      0.5 * (params_.optics.focal_length_x_px() + params_.optics.focal_length_y_px());
+  const double rms_axis_arcsec = params_.rms_px / std::numbers::sqrt2 / focal_px * kRadToArcsec;
+  summary.rms_ra_arcsec = rms_axis_arcsec;
+  summary.rms_dec_arcsec = rms_axis_arcsec;
+  const calib::ModelParams& m = params_.model;
+  const double values[] = {m.a,   m.b,   m.c,   m.d,   m.e,   m.f,   m.k14,
+                           m.k15, m.k16, m.k17, m.k24, m.k25, m.k26, m.k27};
+  summary.parameter_count = fourteen ? 14 : 6;
+  send(protocol::format_cal_get(out_, summary));
+  for (std::uint32_t i = 0; i < summary.parameter_count; ++i) {
+    send(protocol::format_cal_param(out_, summary.sequence, i, values[i]));
+  }
+}
+
+// ---------------------------------------------------------------------------- frames
+
+void Daemon::camera_failed(hal::HalError error) {
+  ++counters_.camera_errors;
+  ++consecutive_camera_errors_;
+  if (error == hal::HalError::kFrameDropped) ++counters_.dropped_frames;
+  protocol::AttitudeReport fault;
+  fault.status = protocol::AttitudeStatus::kCameraFault;
+  fault.calibration_sequence = calibration_sequence_;
+  if (utc_minus_monotonic_ns_) {
+    fault.utc_seconds_of_day = seconds_of_day(clock_.monotonic_ns() + *utc_minus_monotonic_ns_);
+  }
+  report(fault);
+  if (state_ != DaemonState::kCameraFault &&
+      consecutive_camera_errors_ >= config_.restart_camera_after_errors) {
+    log_event("camera: %s, %u times in a row: restarting", hal::to_string(error),
+              static_cast<unsigned>(consecutive_camera_errors_));
+    state_ = DaemonState::kCameraFault;
+  }
+}
+
+void Daemon::process_frame(const hal::FrameView& frame) {
+  ++counters_.frames;
+  counters_.dropped_frames += frame.dropped_before;
+  consecutive_camera_errors_ = 0;
+  protocol::AttitudeReport out;
+  out.calibration_sequence = calibration_sequence_;
+  out.status = protocol::AttitudeStatus::kNoSolution;
+
+  std::int64_t utc_ns = 0;
+  if (frame.has_utc) {
+    utc_ns = frame.utc_mid_unix_ns;
+  } else if (utc_minus_monotonic_ns_) {
+    utc_ns = frame.monotonic_mid_ns + *utc_minus_monotonic_ns_;
+  } else {
+    ++counters_.frames_without_time;
+    report(out);
+    return;
+  }
+  out.utc_seconds_of_day = seconds_of_day(utc_ns);
+
+  FrameContext context;
+  catalog::ObservingConditions& c = context.conditions;
+  c.utc = utc_from_unix_ns(utc_ns);
+  c.site.latitude_rad = settings_.site.latitude_deg * kDeg;
+  c.site.east_longitude_rad = settings_.site.longitude_deg * kDeg;
+  c.site.height_m = settings_.site.height_m;
+  c.earth.dut1_s = settings_.dut1_s;
+  c.weather.pressure_hpa = settings_.weather.pressure_hpa;
+  c.weather.temperature_c = settings_.weather.temperature_c;
+  c.weather.relative_humidity = settings_.weather.relative_humidity;
+  // ERFA 2.0.0 distrusts its leap-second table after 2026; a device in service later keeps
+  // working with ERFA's best guess (no further leap seconds) rather than stopping.
+  c.accept_dubious_year = true;
+  context.r_base_from_ned = prior_r_base_from_ned();
+
+  const auto processed = pipeline_.process(frame, context, stars_);
+  if (!processed.ok()) {
+    ++counters_.identification_failures;
+    ++consecutive_identification_failures_;
+    if (consecutive_identification_failures_ == config_.lost_after_failures) {
+      log_event("lost: %s, %u frames in a row", to_string(processed.error()),
+                static_cast<unsigned>(consecutive_identification_failures_));
+      pipeline_.reset_tracking();
+      if (!session_.active()) state_ = DaemonState::kLost;
+    }
+    report(out);
+    return;
+  }
+  consecutive_identification_failures_ = 0;
+
+  const auto attitude = pipeline_.attitude(stars_, params_);
+  if (attitude.ok()) {
+    const calib::BaseAttitude& a = attitude->attitude;
+    constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+    out.heading_deg = a.heading_rad * kRadToDeg;
+    out.pitch_deg = a.pitch_rad * kRadToDeg;
+    out.roll_deg = a.roll_rad * kRadToDeg;
+    out.sigma_heading_deg = attitude->sigma_hpr_rad(0) * kRadToDeg;
+    out.sigma_pitch_deg = attitude->sigma_hpr_rad(1) * kRadToDeg;
+    out.sigma_roll_deg = attitude->sigma_hpr_rad(2) * kRadToDeg;
+    out.stars = static_cast<std::uint32_t>(attitude->stars);
+    out.status = calibrated_ ? protocol::AttitudeStatus::kBase : protocol::AttitudeStatus::kCamera;
+    ++counters_.attitudes;
+    if (!session_.active()) state_ = DaemonState::kTracking;
+  }
+  report(out);
+  if (session_.active()) feed_calibration(utc_ns, out.utc_seconds_of_day);
+}
+
+void Daemon::feed_calibration(std::int64_t utc_unix_ns, double utc_seconds_of_day) {
+  Eigen::Matrix3d r_base_from_ned = factory_r_base_from_ned_;
+  if (session_.kind() == protocol::CalibrationKind::kSelf) {
+    const auto ins = ins_at(utc_seconds_of_day);
+    if (!ins) return;  // no INS attitude for this frame's time: not usable
+    r_base_from_ned = *ins;
+  }
+  session_.offer(stars_, r_base_from_ned, utc_unix_ns);
+  if (session_.complete()) finish_calibration(utc_unix_ns);
+}
+
+void Daemon::calibration_failed(std::uint32_t stars_used, double rms_ra_arcsec,
+                                double rms_dec_arcsec, std::string_view reason) {
+  ++counters_.calibrations_failed;
+  log_event("calibration failed: %.*s", static_cast<int>(reason.size()), reason.data());
+  protocol::CalibrationDone done;
+  done.valid = false;
+  done.stars_used = stars_used;
+  done.rms_ra_arcsec = rms_ra_arcsec;
+  done.rms_dec_arcsec = rms_dec_arcsec;
+  done.reason = reason;
+  send(protocol::format_cal_done(out_, done));
+}
+
+void Daemon::finish_calibration(std::int64_t utc_unix_ns) {
+  const protocol::CalibrationKind kind = session_.kind();
+  const auto solved = session_.solve(optics(), workspace_, solution_);
+  session_.end();
+  if (kind == protocol::CalibrationKind::kFactory) policy_.lock();
+  state_ = DaemonState::kTracking;
+  if (!solved.ok()) {
+    calibration_failed(0, 0.0, 0.0, calib::to_string(solved.error()));
+    return;
+  }
+  const calib::QualityReport& q = solution_.quality;
+  const auto stars_used = static_cast<std::uint32_t>(q.stars_used);
+  if (!q.valid()) {
+    // The reasons as words, e.g. "rms too high, too many rejected".
+    std::size_t length = 0;
+    for (std::uint32_t bit = 1; bit != 0 && bit <= q.invalid_reasons; bit <<= 1) {
+      if ((q.invalid_reasons & bit) == 0) continue;
+      const std::string_view word = calib::to_string(static_cast<calib::InvalidReason>(bit));
+      const std::size_t room = reason_.size() - length;
+      const int written =
+          std::snprintf(reason_.data() + length, room, "%s%.*s", length == 0 ? "" : " ",
+                        static_cast<int>(word.size()), word.data());
+      if (written < 0 || static_cast<std::size_t>(written) >= room) break;
+      length += static_cast<std::size_t>(written);
+    }
+    calibration_failed(stars_used, q.d_alpha_arcsec.rms, q.d_delta_arcsec.rms,
+                       {reason_.data(), length});
+    return;
+  }
+  const calib::CalibrationParams params =
+      calib::CalibrationParams::from_solution(solution_, optics(), utc_unix_ns / kNsPerS);
+  std::span<std::byte, calib::kCalibrationRecordSize> record{record_.data(),
+                                                             calib::kCalibrationRecordSize};
+  params.serialise(record);
+  const auto saved = kind == protocol::CalibrationKind::kFactory ? store_.save_factory(record)
+                                                                 : store_.save_self(record);
+  if (!saved.ok()) {
+    calibration_failed(stars_used, q.d_alpha_arcsec.rms, q.d_delta_arcsec.rms,
+                       store::to_string(saved.error()));
+    return;
+  }
+  load_active_calibration();
+  ++counters_.calibrations_stored;
+  log_event("calibration stored: sequence %u, %u stars, rms %.3f px",
+            static_cast<unsigned>(calibration_sequence_), static_cast<unsigned>(stars_used),
+            q.rms_px);
+  protocol::CalibrationDone done;
+  done.valid = true;
+  done.stars_used = stars_used;
+  done.rms_ra_arcsec = q.d_alpha_arcsec.rms;
+  done.rms_dec_arcsec = q.d_delta_arcsec.rms;
+  send(protocol::format_cal_done(out_, done));
+}
+
+void Daemon::load_active_calibration() {
+  calibrated_ = false;
+  calibration_sequence_ = 0;
+  params_ = calib::CalibrationParams{};
+  params_.optics = config_.pipeline.optics;
+  if (!store_.calibrated()) {
+    log_event("no calibration stored: attitude is the camera's (ATT status 1)");
+    return;
+  }
+  const auto length = store_.read_active(record_);
+  if (!length.ok()) {
+    log_event("stored calibration unreadable: %s", store::to_string(length.error()));
+    return;
+  }
+  const auto parsed = calib::CalibrationParams::parse({record_.data(), *length});
+  if (!parsed.ok()) {
+    const std::string_view why = calib::to_string(parsed.error());
+    log_event("stored calibration rejected: %.*s", static_cast<int>(why.size()), why.data());
+    return;
+  }
+  params_ = *parsed;
+  calibrated_ = true;
+  calibration_sequence_ = store_.active().sequence;
+  log_event("calibration %u loaded (%s, %u stars)", static_cast<unsigned>(calibration_sequence_),
+            store_.active().origin == store::CalibrationOrigin::kSelf ? "self" : "factory",
+            static_cast<unsigned>(params_.stars_used));
+}
+
+calib::Optics Daemon::optics() const {
+  calib::Optics o = config_.pipeline.optics;
+  o.focal_length_mm = settings_.optics.focal_length_mm;
+  o.pixel_pitch_x_mm = settings_.optics.pixel_pitch_x_um / 1000.0;
+  o.pixel_pitch_y_mm = settings_.optics.pixel_pitch_y_um / 1000.0;
+  return o;
+}
+
+// ---------------------------------------------------------------------------- output
+
+void Daemon::report(const protocol::AttitudeReport& report) {
+  const protocol::OutputSelection& output = settings_.output;
+  if (output.att) send(protocol::format_att(out_, report));
+  if (output.hdt) send(protocol::format_hdt(out_, report));
+  if (output.ths) send(protocol::format_ths(out_, report));
+  if (output.pashr && report.has_angles()) send(protocol::format_pashr(out_, report));
+}
+
+void Daemon::send(const protocol::SentenceResult& sentence) {
+  if (!sentence.ok()) {
+    ++counters_.output_errors;
+    return;
+  }
+  const std::string_view text = *sentence;
+  const std::span<const std::byte> bytes{reinterpret_cast<const std::byte*>(text.data()),
+                                         text.size()};
+  if (serial_.write(bytes) != hal::HalError::kNone) ++counters_.output_errors;
+}
+
+}  // namespace zenith::firmware::daemon

@@ -1,0 +1,179 @@
+// Daemon: the logic of the device program zenithd on hal interfaces, so that one object runs on
+// the sensor, on recorded frames and on the simulator. It owns the state machine (idle,
+// tracking, calibrating, lost, camera fault, with counters), reads the serial input (GNSS time
+// and site, INS attitude, $PZEN commands through firmware/protocol), runs every frame through
+// the pipeline, feeds running calibrations and stores their validated results, and outputs the
+// attitude every frame with the stored calibration applied. Every buffer is a member (a few MB:
+// create the object once at start-up, on the heap); step() never allocates.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+
+#include "calib/calibration.h"
+#include "calib/calibration_params.h"
+#include "catalog/catalog.h"
+#include "firmware/daemon/calibration_session.h"
+#include "firmware/pipeline/frame_pipeline.h"
+#include "firmware/protocol/access_policy.h"
+#include "firmware/protocol/command.h"
+#include "firmware/protocol/input_sentences.h"
+#include "firmware/protocol/nmea.h"
+#include "firmware/protocol/response.h"
+#include "firmware/store/calibration_store.h"
+#include "hal/camera.h"
+#include "hal/clock.h"
+#include "hal/flash.h"
+#include "hal/serial.h"
+
+namespace zenith::firmware::daemon {
+
+enum class DaemonError : std::uint8_t {
+  kStore = 1,  // the calibration store could not be mounted
+  kCamera,     // the camera did not start
+};
+
+const char* to_string(DaemonError error);
+
+enum class DaemonState : std::uint8_t {
+  kIdle,         // no attitude yet (start-up, or after a camera fault)
+  kTracking,     // frames give attitudes
+  kCalibrating,  // a calibration is collecting frames (attitudes are still output)
+  kLost,         // identification failed several frames in a row: searching from the prior
+  kCameraFault,  // the camera failed several times in a row: restarting it
+};
+
+const char* to_string(DaemonState state);
+
+struct DaemonCounters {
+  std::uint64_t frames = 0;                   // frames the camera delivered
+  std::uint64_t attitudes = 0;                // frames with an attitude output
+  std::uint64_t dropped_frames = 0;           // frames the camera lost (sequence gaps)
+  std::uint64_t camera_errors = 0;            // next_frame failures
+  std::uint64_t camera_restarts = 0;          // stop + start after repeated failures
+  std::uint64_t identification_failures = 0;  // frames without identified stars
+  std::uint64_t frames_without_time = 0;      // no UTC: neither the frame nor GNSS gave one
+  std::uint64_t rejected_sentences = 0;       // input lines that failed framing or parsing
+  std::uint64_t commands = 0;                 // $PZEN commands received
+  std::uint64_t naks = 0;                     // of them answered by NAK
+  std::uint64_t output_errors = 0;            // sentences that could not be sent
+  std::uint64_t calibrations_stored = 0;
+  std::uint64_t calibrations_failed = 0;  // invalid, failed to solve or store, or aborted
+};
+
+struct DaemonConfig {
+  PipelineConfig pipeline;
+  int serial_timeout_ms = 5;     // wait for serial input per step
+  int camera_timeout_ms = 200;   // wait for a frame per step
+  std::uint64_t max_frames = 0;  // --frames: finish after this many frames; 0: run until stopped
+  std::uint32_t lost_after_failures = 3;
+  std::uint32_t restart_camera_after_errors = 5;
+  std::uint32_t max_failed_restarts = 10;  // then step() says kCameraLost
+  // An INS attitude is the base attitude of a frame when its time is this close to the frame's.
+  double max_ins_offset_s = 0.5;
+};
+
+enum class StepOutcome : std::uint8_t {
+  kContinue,
+  kFinished,    // --frames reached, or the camera's recording or simulation ended
+  kSerialLost,  // the serial line went away (tty hung up)
+  kCameraLost,  // the camera could not be restarted max_failed_restarts times in a row
+};
+
+class Daemon {
+ public:
+  // Every reference must outlive the daemon. Nothing fails here (see start()).
+  Daemon(const catalog::CatalogView& catalog, hal::Camera& camera, hal::SerialPort& serial,
+         hal::Flash& flash, const hal::Clock& clock, const DaemonConfig& config);
+
+  // Mounts the store (loads the active calibration and the maintenance key) and starts the
+  // camera. A store with an unreadable slot is used with the rest (logged).
+  Status<DaemonError> start();
+  // One turn of the main loop: reads what the serial line has (waiting at most
+  // serial_timeout_ms), then waits at most camera_timeout_ms for a frame and processes it.
+  StepOutcome step();
+  void stop();
+
+  DaemonState state() const { return state_; }
+  const DaemonCounters& counters() const { return counters_; }
+  bool calibrated() const { return calibrated_; }
+  const calib::CalibrationParams& calibration() const { return params_; }
+  const protocol::Settings& settings() const { return settings_; }
+
+ private:
+  struct InsSample {
+    Eigen::Matrix3d r_base_from_ned = Eigen::Matrix3d::Identity();
+    bool timed = false;  // utc_seconds_of_day is known
+    double utc_seconds_of_day = 0.0;
+  };
+  static constexpr std::size_t kInsHistory = 64;
+  static constexpr std::size_t kSerialChunkBytes = 256;
+  static constexpr int kMaxSerialChunksPerStep = 16;
+
+  void poll_serial(int timeout_ms);
+  void handle_line(std::string_view line);
+  void handle_command(const protocol::Sentence& sentence);
+  void handle_calibration_command(const protocol::Command& command);
+  void send_calibration_get();
+  void set_utc(const protocol::UtcDate& date, const protocol::UtcTimeOfDay& time);
+  void add_ins(const Eigen::Matrix3d& r_base_from_ned, std::optional<double> utc_seconds_of_day);
+  std::optional<Eigen::Matrix3d> ins_at(double utc_seconds_of_day) const;
+  Eigen::Matrix3d prior_r_base_from_ned() const;
+
+  void camera_failed(hal::HalError error);
+  void process_frame(const hal::FrameView& frame);
+  void feed_calibration(std::int64_t utc_unix_ns, double utc_seconds_of_day);
+  void finish_calibration(std::int64_t utc_unix_ns);
+  void calibration_failed(std::uint32_t stars_used, double rms_ra_arcsec, double rms_dec_arcsec,
+                          std::string_view reason);
+  void load_active_calibration();
+  calib::Optics optics() const;
+
+  void report(const protocol::AttitudeReport& report);
+  void send(const protocol::SentenceResult& sentence);
+  void nak(protocol::CommandId id, protocol::NakCode code);
+
+  const catalog::CatalogView& catalog_;
+  hal::Camera& camera_;
+  hal::SerialPort& serial_;
+  const hal::Clock& clock_;
+  DaemonConfig config_;
+  store::CalibrationStore store_;
+  protocol::AccessPolicy policy_;
+  protocol::Settings settings_;
+  protocol::LineAssembler assembler_;
+
+  FramePipeline pipeline_;
+  FrameStars stars_;
+  CalibrationSession session_;
+  Eigen::Matrix3d factory_r_base_from_ned_ = Eigen::Matrix3d::Identity();
+  calib::CalibrationWorkspace workspace_;
+  calib::CalibrationSolution solution_;
+  calib::CalibrationParams params_;
+  bool calibrated_ = false;
+  std::uint32_t calibration_sequence_ = 0;
+
+  DaemonState state_ = DaemonState::kIdle;
+  DaemonCounters counters_;
+  std::uint32_t consecutive_identification_failures_ = 0;
+  std::uint32_t consecutive_camera_errors_ = 0;
+  std::uint32_t consecutive_failed_restarts_ = 0;
+  bool serial_open_ = true;
+  bool serial_lost_ = false;
+
+  std::optional<std::int64_t> utc_minus_monotonic_ns_;  // from GNSS ZDA / RMC
+  std::array<InsSample, kInsHistory> ins_{};
+  std::size_t ins_count_ = 0;
+  std::size_t ins_next_ = 0;
+  std::optional<Eigen::Matrix3d> latest_ins_;
+
+  std::array<std::byte, kSerialChunkBytes> read_buffer_{};
+  std::array<char, protocol::kMaxSentenceChars + 1> out_{};
+  std::array<std::byte, store::kMaxCalibrationRecordBytes> record_{};
+  std::array<char, 64> reason_{};
+};
+
+}  // namespace zenith::firmware::daemon
