@@ -1,5 +1,6 @@
 #include "calib/calibration.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -366,7 +367,10 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
     q.corner_sigma_px[c] = {q.sigma_x_px * dilution_x, q.sigma_y_px * dilution_y};
     q.max_corner_sigma_px = std::max(q.max_corner_sigma_px, q.corner_sigma_px[c].norm());
   }
-  if (!(q.corner_dilution <= options.max_corner_dilution)) return CalibError::kIllConditioned;
+  const double max_dilution = options.model == CalibrationModel::kSixParameter
+                                  ? options.max_corner_dilution_six_parameter
+                                  : options.max_corner_dilution_fourteen_parameter;
+  if (!(q.corner_dilution <= max_dilution)) return CalibError::kIllConditioned;
 
   // Verdict.
   const ValidityLimits& limits = options.limits;

@@ -69,8 +69,11 @@ struct SolveOptions {
   double rejection_floor_px = 0.01;  // the MAD sigma is never taken below this
   int max_rejection_passes = 5;      // 0: no rejection
   // Refuse (kIllConditioned) when the predicted mapping error at a frame corner exceeds this
-  // many times the centroid noise (stars all in one corner, or clustered).
-  double max_corner_dilution = 10.0;
+  // many times the centroid noise (corner dilution). Measured on random uniform star sets
+  // (calib/README.md): 6-parameter, 14 stars p99 1.5; 14-parameter, 14 stars median 5.9, p99
+  // 25, 20 stars median 3.6, p99 12. Stars in a 60 px corner patch give 12.5 and 4e4.
+  double max_corner_dilution_six_parameter = 5.0;
+  double max_corner_dilution_fourteen_parameter = 30.0;
   double max_condition_number = 1e8;  // of the equilibrated design matrix
   ValidityLimits limits;
 };
