@@ -5,6 +5,9 @@ get_property(hal_backends GLOBAL PROPERTY ZENITH_HAL_BACKENDS)
 if(hal_test_sources)
   zenith_add_test_binary(hal_tests SOURCES ${hal_test_sources} heap_counter.cpp
     LIBS zenith_hal ${hal_backends})
+  # The backends are built without RTTI: UBSan's vptr check (asan preset) cannot see their
+  # typeinfo from the tests, so it is left out here.
+  target_compile_options(hal_tests PRIVATE -fno-sanitize=vptr)
 endif()
 
 # The USB camera against libusb on a umockdev-emulated device: its own binary, because the
@@ -16,6 +19,10 @@ if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER AND NOT CMAKE_CROSSCOMPILING)
   add_executable(hal_usb_tests usb/usb_camera_umockdev_test.cpp)
   target_link_libraries(hal_usb_tests PRIVATE zenith_common zenith_hal_usb PkgConfig::UMOCKDEV
     GTest::gtest GTest::gtest_main)
+  target_compile_options(hal_usb_tests PRIVATE -fno-sanitize=vptr)
   add_test(NAME hal_usb_tests.umockdev COMMAND ${UMOCKDEV_WRAPPER} $<TARGET_FILE:hal_usb_tests>)
-  set_tests_properties(hal_usb_tests.umockdev PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  # umockdev's preload library comes before the ASan runtime in the asan preset.
+  set_tests_properties(hal_usb_tests.umockdev PROPERTIES
+    SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+    ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
 endif()

@@ -73,9 +73,12 @@ HalError ReplayCamera::add_path(std::string_view directory, std::string_view nam
     return HalError::kInvalidArgument;
   }
   char* out = names_.get() + names_used_;
-  std::memcpy(out, directory.data(), directory.size());
-  std::size_t pos = directory.size();
-  if (!directory.empty()) out[pos++] = '/';
+  std::size_t pos = 0;
+  if (!directory.empty()) {
+    std::memcpy(out, directory.data(), directory.size());
+    pos = directory.size();
+    out[pos++] = '/';
+  }
   std::memcpy(out + pos, name.data(), name.size());
   out[pos + name.size()] = '\0';
   name_offsets_[frame_count_++] = names_used_;
