@@ -23,3 +23,9 @@ endif()
 if(ZENITH_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# libFuzzer targets (tests/fuzz/, clang only); tools/fuzz.sh builds and runs them.
+option(ZENITH_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
+if(ZENITH_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_subdirectory(fuzz)
+endif()

@@ -10,7 +10,7 @@ else
 fi
 
 host_packages=(
-  build-essential cmake ninja-build pkg-config git clang-format
+  build-essential cmake ninja-build pkg-config git clang-format clang libclang-rt-14-dev
   libeigen3-dev libusb-1.0-0-dev linux-libc-dev liberfa-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libcfitsio-dev umockdev libumockdev-dev
