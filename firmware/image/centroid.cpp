@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace zenith::firmware {
 
@@ -32,7 +33,10 @@ constexpr float kMadToSigma = 1.4826f;
 // A flat, noiseless tile (or one with all samples equal after quantisation) still gets a
 // threshold above its background: the quantisation noise of one ADU, rounded up.
 constexpr float kMinSigmaAdu = 0.5f;
-constexpr float kClipSigma = 3.0f;  // background = mean of samples within this of the median
+constexpr double kClipSigma = 3.0;  // background and noise from samples within this of the level
+constexpr int kClipPasses = 2;
+// Standard deviation of a unit Gaussian clipped at +-kClipSigma.
+constexpr double kClipStdFactor = 0.98658;
 constexpr int kMaxCentroidIterations = 20;
 constexpr double kConvergedStepPx = 1e-4;
 constexpr float kMaxWindowSigmaPx = 5.0f;
@@ -40,6 +44,10 @@ constexpr float kMinWindowSigmaPx = 0.5f;
 constexpr int kWindowRadiusSigmas = 4;
 constexpr int kMaxWindowRadiusPx = 20;  // kWindowRadiusSigmas * kMaxWindowSigmaPx
 constexpr double kBorderWindowSigmas = 3.0;
+constexpr std::size_t kMaxSpikesPerStar = 4;
+constexpr float kSpikeSigmas = 5.0f;
+// A hot pixel lights at most the 3 x 3 smoothed pixels around it; a blob with more holds a star.
+constexpr std::uint32_t kMaxHotPixelAreaPx = 9;
 constexpr auto kTile = static_cast<std::int32_t>(kTileSizePx);
 constexpr auto kStep = static_cast<std::int32_t>(kTileSampleStepPx);
 
@@ -96,6 +104,43 @@ float bilinear(const float* grid, const TileGrid& g, double col_px, double row_p
   return top * (1.0f - ly.weight_upper) + bottom * ly.weight_upper;
 }
 
+// Background level and noise of one tile's samples: median and MAD, then two passes of a
+// kClipSigma-clipped mean and standard deviation (which, unlike the MAD, are not quantised to
+// whole ADU on low-noise 8-bit frames).
+void estimate_level(const std::int32_t* samples, std::int32_t* scratch, std::size_t n,
+                    float& level_adu, float& sigma_adu) {
+  std::copy(samples, samples + n, scratch);
+  const auto mid = static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(scratch, scratch + mid, scratch + n);
+  const std::int32_t median = scratch[mid];
+  for (std::size_t k = 0; k < n; ++k) scratch[k] = std::abs(samples[k] - median);
+  std::nth_element(scratch, scratch + mid, scratch + n);
+  double level = median;
+  double sigma = std::max(kMinSigmaAdu, kMadToSigma * static_cast<float>(scratch[mid]));
+  for (int pass = 0; pass < kClipPasses; ++pass) {
+    const double clip = kClipSigma * sigma;
+    double sum = 0.0;
+    double sum2 = 0.0;
+    std::size_t used = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double d = samples[k] - level;
+      if (std::abs(d) <= clip) {
+        sum += d;
+        sum2 += d * d;
+        ++used;
+      }
+    }
+    if (used < 2) break;
+    const double mean = sum / static_cast<double>(used);
+    const double var = sum2 / static_cast<double>(used) - mean * mean;
+    level += mean;
+    sigma =
+        std::max(static_cast<double>(kMinSigmaAdu), std::sqrt(std::max(var, 0.0)) / kClipStdFactor);
+  }
+  level_adu = static_cast<float>(level);
+  sigma_adu = static_cast<float>(sigma);
+}
+
 template <typename Pixel>
 void estimate_tiles(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
                     const TileGrid& g, CentroidWorkspace& ws) {
@@ -109,36 +154,11 @@ void estimate_tiles(const FrameRows<Pixel>& rows, std::int32_t width, std::int32
       std::size_t n = 0;
       for (std::int32_t j = row_begin; j < row_end; j += kStep) {
         const Pixel* r = rows.row(j);
-        for (std::int32_t i = col_begin; i < col_end; i += kStep) {
-          ws.samples[n++] = r[i];
-        }
-      }
-      const auto begin = ws.samples.begin();
-      const auto mid = begin + static_cast<std::ptrdiff_t>(n / 2);
-      std::nth_element(begin, mid, begin + static_cast<std::ptrdiff_t>(n));
-      const std::int32_t median = *mid;
-      for (std::size_t k = 0; k < n; ++k) ws.samples[k] = std::abs(ws.samples[k] - median);
-      std::nth_element(begin, mid, begin + static_cast<std::ptrdiff_t>(n));
-      const float sigma = std::max(kMinSigmaAdu, kMadToSigma * static_cast<float>(*mid));
-      // ws.samples now holds unsigned deviations; the clipped mean needs their signs, so read
-      // the samples again from the frame.
-      const float clip = kClipSigma * sigma;
-      double sum = 0.0;
-      std::size_t used = 0;
-      for (std::int32_t j = row_begin; j < row_end; j += kStep) {
-        const Pixel* r = rows.row(j);
-        for (std::int32_t i = col_begin; i < col_end; i += kStep) {
-          const std::int32_t d = r[i] - median;
-          if (static_cast<float>(std::abs(d)) <= clip) {
-            sum += d;
-            ++used;
-          }
-        }
+        for (std::int32_t i = col_begin; i < col_end; i += kStep) ws.samples[n++] = r[i];
       }
       const std::size_t t = static_cast<std::size_t>(ty * g.tiles_x + tx);
-      ws.tile_background_adu[t] =
-          static_cast<float>(median) + static_cast<float>(used > 0 ? sum / used : 0.0);
-      ws.tile_sigma_adu[t] = sigma;
+      estimate_level(ws.samples.data(), ws.sample_scratch.data(), n, ws.tile_background_adu[t],
+                     ws.tile_sigma_adu[t]);
     }
   }
 }
@@ -199,6 +219,13 @@ std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::in
     for (std::int32_t i = 0; i < width; ++i) {
       const float t = ws.threshold_top[i] + (ws.threshold_bottom[i] - ws.threshold_top[i]) * wy;
       thr[i] = static_cast<std::int32_t>(t);
+    }
+    // The outermost rows and columns are not thresholded: their smoothed value repeats edge
+    // pixels and is noisier than the threshold assumes. Stars there are border stars anyway.
+    thr[0] = thr[width - 1] = std::numeric_limits<std::int32_t>::max();
+    if (j == 0 || j == height - 1) {
+      prev_begin = prev_end = n_runs;
+      continue;
     }
     const Pixel* r0 = rows.row(std::max(j - 1, 0));
     const Pixel* r1 = rows.row(j);
@@ -323,6 +350,52 @@ bool is_hot_pixel(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t
   return sum * (4.0f / static_cast<float>(n)) < ratio * peak;
 }
 
+// Single-pixel spikes (hot pixels, cosmic-ray hits) inside a star's aperture, replaced by the
+// mean of their four neighbours in every sum of the measurement.
+struct Spikes {
+  std::array<std::int32_t, kMaxSpikesPerStar> col{};
+  std::array<std::int32_t, kMaxSpikesPerStar> row{};
+  std::array<double, kMaxSpikesPerStar> excess_adu{};  // pixel value minus its replacement
+  std::size_t count = 0;
+};
+
+struct Box {
+  std::int32_t c_begin = 0, c_end = 0, r_begin = 0, r_end = 0;  // half-open
+};
+
+// Finds the spikes of `box` and the highest remaining pixel: a spike stands above the mean of its
+// 4-neighbours by more than kSpikeSigmas noise and by more than `spike_fraction` of its own
+// background-subtracted value. A PSF of sigma 1 px peaks 37 % above that mean, one of 0.8 px 50 %.
+template <typename Pixel>
+void find_spikes(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
+                 const Box& box, float background, float sigma, float spike_fraction,
+                 Spikes& spikes, std::int32_t& peak_value) {
+  peak_value = std::numeric_limits<std::int32_t>::min();
+  const double min_excess = static_cast<double>(kSpikeSigmas * sigma);
+  for (std::int32_t j = box.r_begin; j < box.r_end; ++j) {
+    const Pixel* p = rows.row(j);
+    for (std::int32_t i = box.c_begin; i < box.c_end; ++i) {
+      const std::int32_t v = p[i];
+      std::int32_t sum_nb = 0;
+      int n = 0;
+      if (i > 0) sum_nb += p[i - 1], ++n;
+      if (i + 1 < width) sum_nb += p[i + 1], ++n;
+      if (j > 0) sum_nb += rows.at(i, j - 1), ++n;
+      if (j + 1 < height) sum_nb += rows.at(i, j + 1), ++n;
+      const double excess = v - static_cast<double>(sum_nb) / n;
+      if (spikes.count < kMaxSpikesPerStar && excess > min_excess &&
+          excess > static_cast<double>(spike_fraction) * (v - static_cast<double>(background))) {
+        spikes.col[spikes.count] = i;
+        spikes.row[spikes.count] = j;
+        spikes.excess_adu[spikes.count] = excess;
+        ++spikes.count;
+        continue;
+      }
+      peak_value = std::max(peak_value, v);
+    }
+  }
+}
+
 struct WindowedCentroid {
   double col_px = 0.0;
   double row_px = 0.0;
@@ -334,7 +407,7 @@ struct WindowedCentroid {
 template <typename Pixel>
 WindowedCentroid windowed_centroid(const FrameRows<Pixel>& rows, std::int32_t width,
                                    std::int32_t height, double col0, double row0, float background,
-                                   float window_sigma_px) {
+                                   float window_sigma_px, const Spikes& spikes) {
   WindowedCentroid out{col0, row0, false};
   const std::int32_t radius =
       static_cast<std::int32_t>(std::ceil(kWindowRadiusSigmas * window_sigma_px));
@@ -378,6 +451,16 @@ WindowedCentroid windowed_centroid(const FrameRows<Pixel>& rows, std::int32_t wi
       sc += w * row_sc;
       sr += w * row_s * (j - row);
     }
+    for (std::size_t k = 0; k < spikes.count; ++k) {
+      const std::int32_t i = spikes.col[k];
+      const std::int32_t j = spikes.row[k];
+      if (i < c_begin || i >= c_end || j < r_begin || j >= r_end) continue;
+      const double wv = wc[static_cast<std::size_t>(i - c_begin)] *
+                        wr[static_cast<std::size_t>(j - r_begin)] * spikes.excess_adu[k];
+      s -= wv;
+      sc -= wv * (i - col);
+      sr -= wv * (j - row);
+    }
     if (s <= 0.0) return out;
     const double dc = 2.0 * sc / s;
     const double dr = 2.0 * sr / s;
@@ -401,19 +484,49 @@ Centroid measure(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t 
                  std::int32_t saturation_adu) {
   Centroid c;
   const double bg = b.background_adu;
-  // Background-subtracted moments of the above-threshold pixels: the start of the windowed
-  // centroid (and its fallback) and the elongation.
-  const double m0 = b.m0 - bg * b.area;
+  Box aperture;
+  aperture.c_begin = std::max(b.col_min - kApertureMarginPx, 0);
+  aperture.c_end = std::min(b.col_max + kApertureMarginPx + 1, width);
+  aperture.r_begin = std::max(b.row_min - kApertureMarginPx, 0);
+  aperture.r_end = std::min(b.row_max + kApertureMarginPx + 1, height);
+  Spikes spikes;
+  std::int32_t peak_value = b.peak_value;
+  find_spikes(rows, width, height, aperture, b.background_adu, b.sigma_adu, config.spike_fraction,
+              spikes, peak_value);
+
+  // Background-subtracted moments of the above-threshold pixels (spikes inside the blob's box
+  // taken out): the start of the windowed centroid, its fallback, and the elongation.
+  double m0 = b.m0 - bg * b.area;
+  double m_c = b.m_c - bg * b.g_c;
+  double m_r = b.m_r - bg * b.g_r;
+  double m_cc = b.m_cc - bg * b.g_cc;
+  double m_rr = b.m_rr - bg * b.g_rr;
+  double m_cr = b.m_cr - bg * b.g_cr;
+  for (std::size_t k = 0; k < spikes.count; ++k) {
+    if (spikes.col[k] < b.col_min || spikes.col[k] > b.col_max || spikes.row[k] < b.row_min ||
+        spikes.row[k] > b.row_max) {
+      continue;
+    }
+    const double e = spikes.excess_adu[k];
+    const double dc = spikes.col[k] - b.origin_col;
+    const double dr = spikes.row[k] - b.origin_row;
+    m0 -= e;
+    m_c -= e * dc;
+    m_r -= e * dr;
+    m_cc -= e * dc * dc;
+    m_rr -= e * dr * dr;
+    m_cr -= e * dc * dr;
+  }
   double col = b.peak_col;
   double row = b.peak_row;
   if (m0 > 0.0) {
-    const double mc = (b.m_c - bg * b.g_c) / m0;
-    const double mr = (b.m_r - bg * b.g_r) / m0;
+    const double mc = m_c / m0;
+    const double mr = m_r / m0;
     col = b.origin_col + mc;
     row = b.origin_row + mr;
-    const double vcc = (b.m_cc - bg * b.g_cc) / m0 - mc * mc;
-    const double vrr = (b.m_rr - bg * b.g_rr) / m0 - mr * mr;
-    const double vcr = (b.m_cr - bg * b.g_cr) / m0 - mc * mr;
+    const double vcc = m_cc / m0 - mc * mc;
+    const double vrr = m_rr / m0 - mr * mr;
+    const double vcr = m_cr / m0 - mc * mr;
     const double half_trace = 0.5 * (vcc + vrr);
     const double root = std::sqrt(0.25 * (vcc - vrr) * (vcc - vrr) + vcr * vcr);
     const double major = half_trace + root;
@@ -421,8 +534,8 @@ Centroid measure(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t 
     c.elongation =
         minor > 0.0 ? static_cast<float>(std::sqrt(major / minor)) : static_cast<float>(b.area);
   }
-  const WindowedCentroid w =
-      windowed_centroid(rows, width, height, col, row, b.background_adu, config.window_sigma_px);
+  const WindowedCentroid w = windowed_centroid(rows, width, height, col, row, b.background_adu,
+                                               config.window_sigma_px, spikes);
   if (w.converged) {
     col = w.col_px;
     row = w.row_px;
@@ -434,27 +547,27 @@ Centroid measure(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t 
   c.x_px = col - 0.5 * (width - 1);
   c.y_px = row - 0.5 * (height - 1);
 
-  const std::int32_t c_begin = std::max(b.col_min - kApertureMarginPx, 0);
-  const std::int32_t c_end = std::min(b.col_max + kApertureMarginPx + 1, width);
-  const std::int32_t r_begin = std::max(b.row_min - kApertureMarginPx, 0);
-  const std::int32_t r_end = std::min(b.row_max + kApertureMarginPx + 1, height);
-  std::int64_t raw = 0;
-  for (std::int32_t j = r_begin; j < r_end; ++j) {
+  double raw = 0.0;
+  for (std::int32_t j = aperture.r_begin; j < aperture.r_end; ++j) {
     const Pixel* p = rows.row(j);
-    for (std::int32_t i = c_begin; i < c_end; ++i) raw += p[i];
+    std::int64_t row_sum = 0;
+    for (std::int32_t i = aperture.c_begin; i < aperture.c_end; ++i) row_sum += p[i];
+    raw += static_cast<double>(row_sum);
   }
-  const double n = static_cast<double>(c_end - c_begin) * (r_end - r_begin);
-  const double flux = static_cast<double>(raw) - bg * n;
+  for (std::size_t k = 0; k < spikes.count; ++k) raw -= spikes.excess_adu[k];
+  const double n =
+      static_cast<double>(aperture.c_end - aperture.c_begin) * (aperture.r_end - aperture.r_begin);
+  const double flux = raw - bg * n;
   const double sigma = b.sigma_adu;
   const double var =
       std::max(flux, 0.0) / static_cast<double>(config.gain_e_per_adu) + n * sigma * sigma;
   c.flux_adu = static_cast<float>(flux);
   c.snr = static_cast<float>(flux / std::sqrt(var));
-  c.peak_adu = static_cast<float>(b.peak_value - bg);
+  c.peak_adu = static_cast<float>(peak_value - bg);
   c.background_adu = b.background_adu;
   c.area_px = static_cast<std::uint16_t>(std::min<std::uint32_t>(b.area, 0xFFFFu));
 
-  if (b.peak_value >= saturation_adu) c.flags |= kFlagSaturated;
+  if (peak_value >= saturation_adu) c.flags |= kFlagSaturated;
   const auto margin = static_cast<std::int32_t>(config.border_margin_px);
   const double window_edge = kBorderWindowSigmas * static_cast<double>(config.window_sigma_px);
   if (b.col_min < margin || b.row_min < margin || b.col_max >= width - margin ||
@@ -497,10 +610,15 @@ void run_pipeline(const hal::FrameView& frame, const CentroidConfig& config, Cen
   std::size_t n_candidates = 0;
   for (std::size_t k = 0; k < n_blobs; ++k) {
     auto& b = ws.blobs[k];
+    if (b.area < config.min_area_px) {
+      ++result.small_blobs_dropped;
+      continue;
+    }
     b.background_adu = bilinear(ws.tile_background_adu.data(), g, b.peak_col, b.peak_row);
     b.sigma_adu = bilinear(ws.tile_sigma_adu.data(), g, b.peak_col, b.peak_row);
     b.sum_adu = static_cast<float>(b.m0 - static_cast<double>(b.background_adu) * b.area);
-    if (is_hot_pixel(rows, width, height, b, config.hot_neighbour_ratio)) {
+    if (b.area <= kMaxHotPixelAreaPx &&
+        is_hot_pixel(rows, width, height, b, config.hot_neighbour_ratio)) {
       ++result.hot_pixels_rejected;
       continue;
     }
@@ -519,6 +637,10 @@ void run_pipeline(const hal::FrameView& frame, const CentroidConfig& config, Cen
                                           : (1 << frame.significant_bits) - 1;
   for (std::size_t k = 0; k < n_measured; ++k) {
     const Centroid c = measure(rows, width, height, ws.blobs[ws.order[k]], config, saturation_adu);
+    if (!(c.snr >= config.min_snr)) {
+      ++result.low_snr_dropped;
+      continue;
+    }
     const bool added = result.stars.push_back(c);
     assert(added);
     static_cast<void>(added);
@@ -531,7 +653,8 @@ void run_pipeline(const hal::FrameView& frame, const CentroidConfig& config, Cen
 bool config_valid(const CentroidConfig& c) {
   return c.threshold_sigma > 0.0f && c.window_sigma_px >= kMinWindowSigmaPx &&
          c.window_sigma_px <= kMaxWindowSigmaPx && c.max_elongation >= 1.0f &&
-         c.gain_e_per_adu > 0.0f && c.hot_neighbour_ratio >= 0.0f;
+         c.gain_e_per_adu > 0.0f && c.hot_neighbour_ratio >= 0.0f && c.spike_fraction > 0.0f &&
+         c.min_snr >= 0.0f;
 }
 
 }  // namespace

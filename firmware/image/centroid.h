@@ -1,20 +1,23 @@
 // Centroiding: finds the stars of one camera frame (8- or 16-bit hal::FrameView) and measures
 // their positions, fluxes and SNRs in fixed memory (a CentroidWorkspace the caller allocates once).
 //
-// Pipeline: per-tile background and noise (median and MAD of a pixel subsample, bilinear between
-// tile centres) -> 3x3 binomial smoothing and a k-sigma threshold -> run-length connected
-// components (8-connected, union-find over a fixed run table) -> hot-pixel rejection (single-pixel
-// peaks) -> Gaussian-windowed iterative centre of gravity on the background-subtracted frame ->
-// flags (saturated, border, elongated) -> the brightest kMaxStars, brightest first.
+// Pipeline: per-tile background and noise (median/MAD, then clipped mean/std of a pixel
+// subsample, bilinear between tile centres) -> 3x3 binomial smoothing and a k-sigma threshold ->
+// run-length connected components (8-connected, union-find over a fixed run table) -> isolated hot
+// pixels rejected (single-pixel peaks), hot pixels on stars left out of the sums -> Gaussian-
+// windowed iterative centre of gravity on the background-subtracted frame -> flags (saturated,
+// border, elongated) -> the brightest kMaxStars, brightest first. Assumes a defocused PSF
+// (sigma >= 0.8 px), as the sensor's optics give.
 //
-// Position of a trailed star: the windowed centre of gravity converges on the point about which the
-// star image is symmetric, which for a uniform drift is the position at mid-exposure (the frame's
-// time, frames.md).
+// Position of a trailed star: the windowed centre of gravity converges on the point about which
+// the star image is symmetric, which for a uniform drift is the position at mid-exposure (the
+// frame's time, frames.md).
 //
 // SNR (reported): flux / sqrt(flux / gain + n * sigma^2), in ADU, where flux is the background-
 // subtracted sum over the measurement aperture of n pixels (the blob's bounding box grown by
-// kApertureMarginPx), sigma the local background noise per pixel (tile MAD) and gain the
-// configured e-/ADU (the star's own shot noise term).
+// kApertureMarginPx), sigma the local background noise per pixel (tile estimate) and gain the
+// configured e-/ADU (the star's own shot noise term). It is lower than the ideal SNR of the
+// simulator truth (hal::sim::expected_snr, noise-equivalent area) by the aperture's extra pixels.
 #pragma once
 
 #include <array>
@@ -67,6 +70,12 @@ struct CentroidConfig {
   std::uint32_t saturation_adu = 0;    // 0: the largest code of significant_bits
   float gain_e_per_adu = 1.0f;         // electrons per ADU, for the shot-noise term of the SNR
   float hot_neighbour_ratio = 0.8f;    // hot pixel: 4-neighbour sum below this times the peak
+  // A pixel inside a star's aperture that exceeds the mean of its 4 neighbours by more than this
+  // fraction of its value (and by 5 sigma) is a spike (a hot pixel on the star) and is left out.
+  float spike_fraction = 0.6f;
+  float min_snr = 3.0f;  // measured stars below this SNR are dropped as noise
+  // Blobs of fewer smoothed-frame pixels are noise: a star of SNR 10 covers about ten.
+  std::uint32_t min_area_px = 3;
 };
 
 struct Centroid {
@@ -86,6 +95,8 @@ struct Centroid {
 struct CentroidResult {
   FixedVector<Centroid, kMaxStars> stars;  // brightest first
   std::uint32_t blobs_found = 0;           // connected components above threshold
+  std::uint32_t small_blobs_dropped = 0;   // below min_area_px
+  std::uint32_t low_snr_dropped = 0;       // measured SNR below min_snr
   std::uint32_t hot_pixels_rejected = 0;   // single-pixel peaks dropped
   bool truncated = false;  // run or blob table full, or more than kMaxStars stars: faint ones lost
   float median_background_adu = 0.0f;
@@ -119,6 +130,7 @@ struct CentroidWorkspace {
   std::array<float, kMaxTilesX * kMaxTilesY> tile_background_adu{};
   std::array<float, kMaxTilesX * kMaxTilesY> tile_sigma_adu{};
   std::array<std::int32_t, kTileSamples> samples{};
+  std::array<std::int32_t, kTileSamples> sample_scratch{};
   std::array<float, kMaxWidthPx> threshold_top{};     // smoothed-frame threshold, upper tile row
   std::array<float, kMaxWidthPx> threshold_bottom{};  // and lower tile row, at each column
   std::array<std::int32_t, kMaxWidthPx> row_threshold{};

@@ -188,6 +188,26 @@ std::size_t render_workspace_floats(const RenderParams& params) {
   return static_cast<std::size_t>(params.width_px) * params.height_px;
 }
 
+double expected_snr(const RenderParams& params, const SceneStar& star) {
+  constexpr double kPixelVariance = 1.0 / 12.0;
+  constexpr double kFourPi = 12.566370614359172;
+  const double base = params.psf_sigma_px * params.psf_sigma_px + kPixelVariance;
+  const double tc = star.col_rate_px_per_s * params.exposure_s;
+  const double tr = star.row_rate_px_per_s * params.exposure_s;
+  const double cc = base + tc * tc / 12.0;
+  const double rr = base + tr * tr / 12.0;
+  const double cr = tc * tr / 12.0;
+  const double area = kFourPi * std::sqrt(cc * rr - cr * cr);
+  const double background = std::max(
+      0.0,
+      params.background_e +
+          params.background_gradient_col_e_per_px * (star.col_px - 0.5 * (params.width_px - 1.0)) +
+          params.background_gradient_row_e_per_px * (star.row_px - 0.5 * (params.height_px - 1.0)));
+  const double noise_e = std::sqrt(std::max(star.flux_e, 0.0) +
+                                   area * (background + params.read_noise_e * params.read_noise_e));
+  return noise_e > 0.0 ? star.flux_e / noise_e : 0.0;
+}
+
 HalError hot_pixels(const RenderParams& params, std::span<HotPixel> out) {
   if (params.hot_pixel_count > kMaxHotPixels || out.size() < params.hot_pixel_count ||
       params.width_px == 0 || params.height_px == 0) {

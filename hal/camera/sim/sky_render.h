@@ -82,6 +82,13 @@ std::size_t render_workspace_floats(const RenderParams& params);
 // the count exceeds kMaxHotPixels.
 HalError hot_pixels(const RenderParams& params, std::span<HotPixel> out);
 
+// SNR of `star` in a frame rendered with `params`, the truth against which detection and
+// centroid accuracy are judged: F / sqrt(F + A (B + R^2)) in electrons, F the star's flux, B the
+// background at its position, R the read noise, and A = 4 pi sqrt(det C) the noise-equivalent
+// area of a Gaussian with the star's second moments C = (sigma^2 + 1/12) I + (v T)(v T)^T / 12
+// (PSF, pixel integration and trail of length |v| T). Hot pixels and saturation are ignored.
+double expected_snr(const RenderParams& params, const SceneStar& star);
+
 // Renders `scene` into `out` (rows `stride_bytes` apart, first row first, native-endian uint16
 // for Mono16), using `workspace_e` (render_workspace_floats() floats) for the charge image.
 // Returns kInvalidArgument for inconsistent parameters or buffers too small; bytes between rows
