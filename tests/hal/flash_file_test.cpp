@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "hal/flash_spec.h"
 #include "tests/hal/temp_dir.h"
 
 namespace zenith::hal {
@@ -102,6 +103,28 @@ TEST_F(FileFlashTest, BoundsAndAlignment) {
   EXPECT_EQ(bad.open((dir_.path() + "/no/such/dir").c_str()), HalError::kNotFound);
   FileFlash closed;
   EXPECT_EQ(closed.read(0, two), HalError::kInvalidArgument);
+}
+
+TEST(FlashSpec, Parses) {
+  FlashSpec spec;
+  ASSERT_EQ(parse_flash_spec("file:/var/lib/zenith/flash.bin", spec), HalError::kNone);
+  EXPECT_EQ(spec.kind, FlashKind::kFile);
+  EXPECT_EQ(spec.path, "/var/lib/zenith/flash.bin");
+  EXPECT_EQ(spec.size_bytes, 0u);
+  ASSERT_EQ(parse_flash_spec("file:/tmp/f.bin:256k:4096", spec), HalError::kNone);
+  EXPECT_EQ(spec.path, "/tmp/f.bin");
+  EXPECT_EQ(spec.size_bytes, 256u * 1024);
+  EXPECT_EQ(spec.erase_block_bytes, 4096u);
+  ASSERT_EQ(parse_flash_spec("file:/tmp/f.bin:1M:64K", spec), HalError::kNone);
+  EXPECT_EQ(spec.size_bytes, 1024u * 1024);
+  EXPECT_EQ(spec.erase_block_bytes, 64u * 1024);
+  ASSERT_EQ(parse_flash_spec("mtd:/dev/mtd3", spec), HalError::kNone);
+  EXPECT_EQ(spec.kind, FlashKind::kMtd);
+  EXPECT_EQ(spec.path, "/dev/mtd3");
+  for (const char* bad : {"", "file:", "mtd:", "/dev/mtd0", "file:/x:12",
+                          "file:/x:1k:", "file:/x:0:4096", "file:/x:big:4096", "nand:/dev/mtd0"}) {
+    EXPECT_EQ(parse_flash_spec(bad, spec), HalError::kInvalidArgument) << bad;
+  }
 }
 
 }  // namespace
