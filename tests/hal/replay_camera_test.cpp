@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -82,19 +83,22 @@ TEST(ReplayCamera, PlaysACommaListAndSkipsPastABadFile) {
   write_frame(a, 7, false, 0);
   std::ofstream(bad) << "SIMPLE  = not really";
   write_frame(c, 9, false, 0);
-  ReplayCamera camera(a + "," + bad + "," + c);
-  ASSERT_EQ(camera.start(), HalError::kNone);
-  FrameView frame;
-  ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
-  EXPECT_EQ(first_sample(frame), 7);
-  EXPECT_FALSE(frame.has_utc);
-  EXPECT_EQ(frame.significant_bits, 12);
-  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kCorrupt);
-  EXPECT_STRNE(camera.last_error_detail(), "");
-  ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
-  EXPECT_EQ(first_sample(frame), 9);
-  EXPECT_EQ(frame.sequence, 2u);
-  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
+  for (const ReplayMode mode : {ReplayMode::kStream, ReplayMode::kPreload}) {
+    ReplayCamera camera(a + "," + bad + "," + c, mode);
+    ASSERT_EQ(camera.start(), HalError::kNone);
+    EXPECT_EQ(camera.preloaded(), mode == ReplayMode::kPreload);
+    FrameView frame;
+    ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+    EXPECT_EQ(first_sample(frame), 7);
+    EXPECT_FALSE(frame.has_utc);
+    EXPECT_EQ(frame.significant_bits, 12);
+    EXPECT_EQ(camera.next_frame(frame, 0), HalError::kCorrupt);
+    EXPECT_STRNE(camera.last_error_detail(), "");
+    ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+    EXPECT_EQ(first_sample(frame), 9);
+    EXPECT_EQ(frame.sequence, 2u);
+    EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
+  }
 }
 
 TEST(ReplayCamera, StartErrors) {
@@ -109,22 +113,52 @@ TEST(ReplayCamera, StartErrors) {
   EXPECT_EQ(not_started.next_frame(frame, 0), HalError::kInvalidArgument);
 }
 
-TEST(ReplayCamera, PgmReplayAllocatesNothingPerFrame) {
+TEST(ReplayCamera, StreamedPgmReplayAllocatesNothingPerFrame) {
   TempDir dir;
   for (int i = 0; i < 20; ++i) {
     write_frame(dir.path() + "/f" + std::to_string(10 + i) + ".pgm", static_cast<std::uint16_t>(i),
                 false, 0);
   }
-  ReplayCamera camera(dir.path());
+  ReplayCamera camera(dir.path(), ReplayMode::kStream);
   ASSERT_EQ(camera.start(), HalError::kNone);
+  EXPECT_FALSE(camera.preloaded());
   FrameView frame;
   const std::size_t before = heap_allocation_count();
   int frames = 0;
   while (camera.next_frame(frame, 0) == HalError::kNone) {
+    EXPECT_EQ(first_sample(frame), frames);
     ++frames;
     camera.release_frame();
   }
   EXPECT_EQ(frames, 20);
+  EXPECT_EQ(heap_allocation_count(), before);
+}
+
+TEST(ReplayCamera, PreloadedFramesNeedNoFilesAfterStart) {
+  TempDir dir;
+  const std::string a = dir.path() + "/a.fits";
+  const std::string bad = dir.path() + "/b.fits";
+  const std::string c = dir.path() + "/c.fits";
+  write_frame(a, 3, true, kT0Ns);
+  std::ofstream(bad) << "SIMPLE  = not really";
+  write_frame(c, 4, true, kT0Ns + kSpacingNs);
+  ReplayCamera camera(dir.path());  // kAuto: three small files are preloaded
+  ASSERT_EQ(camera.start(), HalError::kNone);
+  EXPECT_TRUE(camera.preloaded());
+  for (const std::string& path : {a, bad, c}) std::remove(path.c_str());
+
+  FrameView frame;
+  const std::size_t before = heap_allocation_count();
+  ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+  EXPECT_EQ(first_sample(frame), 3);
+  EXPECT_EQ(frame.utc_mid_unix_ns, kT0Ns);
+  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kCorrupt);  // at its place in the order
+  EXPECT_STRNE(camera.last_error_detail(), "");
+  ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+  EXPECT_EQ(first_sample(frame), 4);
+  EXPECT_EQ(frame.sequence, 2u);
+  EXPECT_EQ(frame.utc_mid_unix_ns, kT0Ns + kSpacingNs);
+  EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
   EXPECT_EQ(heap_allocation_count(), before);
 }
 

@@ -58,7 +58,7 @@ class DirectoryHandle {
 
 }  // namespace
 
-ReplayCamera::ReplayCamera(std::string_view source) {
+ReplayCamera::ReplayCamera(std::string_view source, ReplayMode mode) : mode_(mode) {
   source_valid_ = !source.empty() && source.size() <= kMaxSourceChars;
   if (source_valid_) std::memcpy(source_.data(), source.data(), source.size());
 }
@@ -163,6 +163,30 @@ HalError ReplayCamera::list_files() {
   return HalError::kNone;
 }
 
+HalError ReplayCamera::preload_frames() {
+  std::size_t total_bytes = 0;
+  for (std::size_t i = 0; i < frame_count_; ++i) {
+    struct stat file_stat {};
+    if (::stat(frame_path(i), &file_stat) != 0) return hal_error_from_errno(errno);
+    // A frame's pixels never take more bytes than its file.
+    total_bytes += std::min(static_cast<std::size_t>(file_stat.st_size), kFrameFileCapacityBytes);
+  }
+  if (mode_ == ReplayMode::kAuto && total_bytes > kPreloadLimitBytes) return HalError::kNone;
+  pixels_.reset(new (std::nothrow) std::byte[total_bytes]);
+  preloaded_.reset(new (std::nothrow) PreloadedFrame[frame_count_]);
+  if (!pixels_ || !preloaded_) return HalError::kNoMemory;
+  std::size_t used_bytes = 0;
+  for (std::size_t i = 0; i < frame_count_; ++i) {
+    PreloadedFrame& entry = preloaded_[i];
+    const std::size_t room = std::min(total_bytes - used_bytes, kFrameFileCapacityBytes);
+    entry.offset_bytes = used_bytes;
+    entry.error =
+        read_frame_file(frame_path(i), std::span(pixels_.get() + used_bytes, room), entry.info);
+    if (entry.error == HalError::kNone) used_bytes += entry.info.data_bytes;
+  }
+  return HalError::kNone;
+}
+
 HalError ReplayCamera::start() {
   stop();
   last_error_detail_ = "";
@@ -171,16 +195,16 @@ HalError ReplayCamera::start() {
     return HalError::kInvalidArgument;
   }
   const bool single = std::strchr(source_.data(), ',') == nullptr;
-  const HalError listed =
+  HalError error =
       single && is_directory(source_.data()) ? list_directory(source_.data()) : list_files();
-  if (listed != HalError::kNone) {
-    stop();
-    return listed;
+  if (error == HalError::kNone && mode_ != ReplayMode::kStream) error = preload_frames();
+  if (error == HalError::kNone && !preloaded_) {
+    pixels_.reset(new (std::nothrow) std::byte[kFrameFileCapacityBytes]);
+    if (!pixels_) error = HalError::kNoMemory;
   }
-  pixels_.reset(new (std::nothrow) std::byte[kFrameFileCapacityBytes]);
-  if (!pixels_) {
+  if (error != HalError::kNone) {
     stop();
-    return HalError::kNoMemory;
+    return error;
   }
   start_monotonic_ns_ = monotonic_now_ns();
   started_ = true;
@@ -191,30 +215,39 @@ HalError ReplayCamera::next_frame(FrameView& frame, int /*timeout_ms*/) {
   if (!started_) return HalError::kInvalidArgument;
   if (next_index_ >= frame_count_) return HalError::kEndOfStream;
   const std::size_t index = next_index_++;
-  FrameFileInfo info;
-  const HalError error =
-      read_frame_file(frame_path(index), std::span(pixels_.get(), kFrameFileCapacityBytes), info);
-  last_error_detail_ = info.error_detail;
+  FrameFileInfo streamed;
+  const FrameFileInfo* info = &streamed;
+  const std::byte* pixels = pixels_.get();
+  HalError error = HalError::kNone;
+  if (preloaded_) {
+    info = &preloaded_[index].info;
+    pixels += preloaded_[index].offset_bytes;
+    error = preloaded_[index].error;
+  } else {
+    error = read_frame_file(frame_path(index), std::span(pixels_.get(), kFrameFileCapacityBytes),
+                            streamed);
+  }
+  last_error_detail_ = info->error_detail;
   if (error != HalError::kNone) return error;
 
   frame = FrameView{};
-  frame.width_px = info.width_px;
-  frame.height_px = info.height_px;
-  frame.format = info.format;
-  frame.significant_bits = info.significant_bits;
-  frame.stride_bytes = info.stride_bytes;
-  frame.data = std::span<const std::byte>(pixels_.get(), info.data_bytes);
+  frame.width_px = info->width_px;
+  frame.height_px = info->height_px;
+  frame.format = info->format;
+  frame.significant_bits = info->significant_bits;
+  frame.stride_bytes = info->stride_bytes;
+  frame.data = std::span<const std::byte>(pixels, info->data_bytes);
   frame.sequence = index;
-  frame.has_utc = info.has_utc;
-  frame.utc_mid_unix_ns = info.utc_mid_unix_ns;
-  frame.exposure_us = info.exposure_us;
+  frame.has_utc = info->has_utc;
+  frame.utc_mid_unix_ns = info->utc_mid_unix_ns;
+  frame.exposure_us = info->exposure_us;
   // The monotonic time keeps the recording's spacing when the frames carry their UTC.
-  if (info.has_utc && !has_first_utc_) {
+  if (info->has_utc && !has_first_utc_) {
     has_first_utc_ = true;
-    first_utc_ns_ = info.utc_mid_unix_ns;
+    first_utc_ns_ = info->utc_mid_unix_ns;
   }
-  frame.monotonic_mid_ns = info.has_utc
-                               ? start_monotonic_ns_ + (info.utc_mid_unix_ns - first_utc_ns_)
+  frame.monotonic_mid_ns = info->has_utc
+                               ? start_monotonic_ns_ + (info->utc_mid_unix_ns - first_utc_ns_)
                                : monotonic_now_ns();
   return HalError::kNone;
 }
@@ -230,6 +263,7 @@ void ReplayCamera::stop() {
   names_.reset();
   name_offsets_.reset();
   pixels_.reset();
+  preloaded_.reset();
   names_capacity_ = 0;
   names_used_ = 0;
   frame_count_ = 0;

@@ -1,7 +1,10 @@
 // ReplayCamera: the `replay:DIR_OR_FILES` camera. Plays recorded FITS or PGM frames in order
 // (a directory's *.fits/*.fit/*.fts/*.pgm files sorted by name, or a comma-separated list of
-// files) with the times from their headers, then reports kEndOfStream. The file list and the
-// one frame buffer are allocated in start(); next_frame() reads into that buffer.
+// files) with the times from their headers, then reports kEndOfStream. Everything is
+// allocated in start(): the file list and either all frames read in advance (kPreload; then
+// next_frame() does no file I/O and no library allocates, the way for reproducible runs and
+// heap-counting tests) or one frame buffer that next_frame() reads each file into (kStream;
+// cfitsio allocates internally while it reads a FITS file, PGM reading does not).
 #pragma once
 
 #include <array>
@@ -15,22 +18,29 @@
 
 namespace zenith::hal {
 
+enum class ReplayMode : std::uint8_t {
+  kAuto,     // kPreload when the frame files take at most kPreloadLimitBytes, else kStream
+  kPreload,  // read every frame in start()
+  kStream,   // read each frame in next_frame()
+};
+
 class ReplayCamera final : public Camera {
  public:
+  static constexpr std::size_t kPreloadLimitBytes = std::size_t{64} * 1024 * 1024;
   // Longest `source` text accepted (a comma list of many paths).
   static constexpr std::size_t kMaxSourceChars = 8192;
   // Most frames one replay plays.
   static constexpr std::size_t kMaxFrames = 100'000;
 
   // `source` is copied; start() returns kInvalidArgument if it was empty or too long.
-  explicit ReplayCamera(std::string_view source);
+  explicit ReplayCamera(std::string_view source, ReplayMode mode = ReplayMode::kAuto);
 
   // Lists the frames and allocates the frame buffer. kNotFound if a listed file or the
   // directory does not exist, kEndOfStream never (an empty directory gives kNotFound).
   HalError start() override;
-  // Reads the next frame file. kEndOfStream after the last; kCorrupt/kUnsupported for a bad
-  // file (see last_error_detail(); the next call goes on with the following file). timeout_ms
-  // is not used: files are always ready.
+  // The next frame. kEndOfStream after the last; kCorrupt/kUnsupported for a bad file (see
+  // last_error_detail(); the next call goes on with the following file), in either mode at
+  // the same place. timeout_ms is not used: files are always ready.
   HalError next_frame(FrameView& frame, int timeout_ms) override;
   void release_frame() override {}
   // A recording's exposure and gain are fixed: both return kUnsupported.
@@ -43,11 +53,19 @@ class ReplayCamera final : public Camera {
   const char* frame_path(std::size_t index) const;
   // What was wrong with the last file that failed to read ("" if none).
   const char* last_error_detail() const { return last_error_detail_; }
+  bool preloaded() const { return static_cast<bool>(preloaded_); }
 
  private:
   HalError list_directory(const char* directory);
   HalError list_files();
   HalError add_path(std::string_view directory, std::string_view name);
+  HalError preload_frames();
+
+  struct PreloadedFrame {
+    std::size_t offset_bytes = 0;  // of the pixels in pixels_
+    HalError error = HalError::kNone;
+    FrameFileInfo info;
+  };
 
   std::array<char, kMaxSourceChars + 1> source_{};
   bool source_valid_ = false;
@@ -57,7 +75,9 @@ class ReplayCamera final : public Camera {
   std::unique_ptr<std::size_t[]> name_offsets_;  // start of each path in names_, play order
   std::size_t frame_count_ = 0;
   std::size_t frame_capacity_ = 0;
-  std::unique_ptr<std::byte[]> pixels_;
+  ReplayMode mode_;
+  std::unique_ptr<std::byte[]> pixels_;          // all frames, or the one frame buffer
+  std::unique_ptr<PreloadedFrame[]> preloaded_;  // per frame, when preloaded
   std::size_t next_index_ = 0;
   bool started_ = false;
   bool has_first_utc_ = false;
