@@ -15,6 +15,21 @@ HalError from_result(long result) {
   return result < 0 ? hal_error_from_errno(static_cast<int>(-result)) : HalError::kNone;
 }
 
+// Repeats a pread/pwrite-like call (given the bytes done so far, it returns bytes moved or
+// -errno) until `total` bytes are through; EINTR and short transfers are retried.
+template <typename Transfer>
+HalError transfer_all(std::size_t total, Transfer transfer) {
+  std::size_t done = 0;
+  while (done < total) {
+    const long n = transfer(done);
+    if (n == -EINTR) continue;
+    if (n < 0) return from_result(n);
+    if (n == 0) return HalError::kIo;
+    done += static_cast<std::size_t>(n);
+  }
+  return HalError::kNone;
+}
+
 }  // namespace
 
 const MtdSyscalls& linux_mtd_syscalls() {
@@ -61,16 +76,10 @@ bool MtdFlash::in_range(std::size_t offset, std::size_t length) const {
 
 HalError MtdFlash::read(std::size_t offset, std::span<std::byte> out) {
   if (!in_range(offset, out.size())) return HalError::kInvalidArgument;
-  std::size_t done = 0;
-  while (done < out.size()) {
-    const long n = sys_.pread(fd_, out.data() + done, out.size() - done,
-                              static_cast<std::int64_t>(offset + done));
-    if (n == -EINTR) continue;
-    if (n < 0) return from_result(n);
-    if (n == 0) return HalError::kIo;
-    done += static_cast<std::size_t>(n);
-  }
-  return HalError::kNone;
+  return transfer_all(out.size(), [&](std::size_t done) {
+    return sys_.pread(fd_, out.data() + done, out.size() - done,
+                      static_cast<std::int64_t>(offset + done));
+  });
 }
 
 HalError MtdFlash::block_ioctl(unsigned long request, std::size_t offset, std::size_t length) {
@@ -95,16 +104,10 @@ HalError MtdFlash::program(std::size_t offset, std::span<const std::byte> data) 
     return HalError::kInvalidArgument;
   }
   if (!writable_) return HalError::kPermission;
-  std::size_t done = 0;
-  while (done < data.size()) {
-    const long n = sys_.pwrite(fd_, data.data() + done, data.size() - done,
-                               static_cast<std::int64_t>(offset + done));
-    if (n == -EINTR) continue;
-    if (n < 0) return from_result(n);
-    if (n == 0) return HalError::kIo;
-    done += static_cast<std::size_t>(n);
-  }
-  return HalError::kNone;
+  return transfer_all(data.size(), [&](std::size_t done) {
+    return sys_.pwrite(fd_, data.data() + done, data.size() - done,
+                       static_cast<std::int64_t>(offset + done));
+  });
 }
 
 HalError MtdFlash::set_locked(std::size_t offset, std::size_t length, bool locked) {
