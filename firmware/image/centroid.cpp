@@ -1,6 +1,7 @@
 #include "firmware/image/centroid.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -33,12 +34,13 @@ constexpr float kMadToSigma = 1.4826f;
 // A flat, noiseless tile (or one with all samples equal after quantisation) still gets a
 // threshold above its background: the quantisation noise of one ADU, rounded up.
 constexpr float kMinSigmaAdu = 0.5f;
-constexpr double kClipSigma = 3.0;  // background and noise from samples within this of the level
-constexpr int kClipPasses = 2;
+constexpr float kClipSigma = 3.0f;  // background and noise from samples within this of the level
+constexpr int kClipPasses = 3;
+constexpr std::size_t kGuessStride = 4;
 // Standard deviation of a unit Gaussian clipped at +-kClipSigma.
-constexpr double kClipStdFactor = 0.98658;
+constexpr float kClipStdFactor = 0.98658f;
 constexpr int kMaxCentroidIterations = 20;
-constexpr double kConvergedStepPx = 1e-4;
+constexpr double kConvergedStepPx = 1e-3;
 constexpr float kMaxWindowSigmaPx = 5.0f;
 constexpr float kMinWindowSigmaPx = 0.5f;
 constexpr int kWindowRadiusSigmas = 4;
@@ -49,7 +51,8 @@ constexpr float kSpikeSigmas = 5.0f;
 // A hot pixel lights at most the 3 x 3 smoothed pixels around it; a blob with more holds a star.
 constexpr std::uint32_t kMaxHotPixelAreaPx = 9;
 constexpr auto kTile = static_cast<std::int32_t>(kTileSizePx);
-constexpr auto kStep = static_cast<std::int32_t>(kTileSampleStepPx);
+constexpr auto kStepCol = static_cast<std::int32_t>(kTileSampleStepColPx);
+constexpr auto kStepRow = static_cast<std::int32_t>(kTileSampleStepRowPx);
 
 template <typename Pixel>
 class FrameRows {
@@ -104,57 +107,58 @@ float bilinear(const float* grid, const TileGrid& g, double col_px, double row_p
   return top * (1.0f - ly.weight_upper) + bottom * ly.weight_upper;
 }
 
-// Background level and noise of one tile's samples: median and MAD, then two passes of a
-// kClipSigma-clipped mean and standard deviation (which, unlike the MAD, are not quantised to
-// whole ADU on low-noise 8-bit frames).
+// Background level and noise of one tile's samples: a first robust guess from the median and MAD
+// of every kGuessStride-th sample, then kClipPasses passes of a kClipSigma-clipped mean and
+// standard deviation over all samples (which, unlike the MAD, are not quantised to whole ADU on
+// low-noise 8-bit frames).
 void estimate_level(const std::int32_t* samples, std::int32_t* scratch, std::size_t n,
                     float& level_adu, float& sigma_adu) {
-  std::copy(samples, samples + n, scratch);
-  const auto mid = static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(scratch, scratch + mid, scratch + n);
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < n; k += kGuessStride) scratch[m++] = samples[k];
+  const auto mid = static_cast<std::ptrdiff_t>(m / 2);
+  std::nth_element(scratch, scratch + mid, scratch + m);
   const std::int32_t median = scratch[mid];
-  for (std::size_t k = 0; k < n; ++k) scratch[k] = std::abs(samples[k] - median);
-  std::nth_element(scratch, scratch + mid, scratch + n);
-  double level = median;
-  double sigma = std::max(kMinSigmaAdu, kMadToSigma * static_cast<float>(scratch[mid]));
+  for (std::size_t k = 0; k < m; ++k) scratch[k] = std::abs(scratch[k] - median);
+  std::nth_element(scratch, scratch + mid, scratch + m);
+  float level = static_cast<float>(median);
+  float sigma = std::max(kMinSigmaAdu, kMadToSigma * static_cast<float>(scratch[mid]));
   for (int pass = 0; pass < kClipPasses; ++pass) {
-    const double clip = kClipSigma * sigma;
-    double sum = 0.0;
-    double sum2 = 0.0;
-    std::size_t used = 0;
+    const float clip = kClipSigma * sigma;
+    float sum = 0.0f;
+    float sum2 = 0.0f;
+    float used = 0.0f;
     for (std::size_t k = 0; k < n; ++k) {
-      const double d = samples[k] - level;
-      if (std::abs(d) <= clip) {
-        sum += d;
-        sum2 += d * d;
-        ++used;
-      }
+      const float d = static_cast<float>(samples[k]) - level;
+      const float in = std::abs(d) <= clip ? 1.0f : 0.0f;
+      sum += in * d;
+      sum2 += in * d * d;
+      used += in;
     }
-    if (used < 2) break;
-    const double mean = sum / static_cast<double>(used);
-    const double var = sum2 / static_cast<double>(used) - mean * mean;
+    if (used < 2.0f) break;
+    const float mean = sum / used;
+    const float var = sum2 / used - mean * mean;
     level += mean;
-    sigma =
-        std::max(static_cast<double>(kMinSigmaAdu), std::sqrt(std::max(var, 0.0)) / kClipStdFactor);
+    sigma = std::max(kMinSigmaAdu, std::sqrt(std::max(var, 0.0f)) / kClipStdFactor);
   }
-  level_adu = static_cast<float>(level);
-  sigma_adu = static_cast<float>(sigma);
+  level_adu = level;
+  sigma_adu = sigma;
 }
 
 template <typename Pixel>
 void estimate_tiles(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
                     const TileGrid& g, CentroidWorkspace& ws) {
-  constexpr std::int32_t kStart = kStep / 2;
+  constexpr std::int32_t kStartCol = kStepCol / 2;
+  constexpr std::int32_t kStartRow = kStepRow / 2;
   for (std::int32_t ty = 0; ty < g.tiles_y; ++ty) {
     for (std::int32_t tx = 0; tx < g.tiles_x; ++tx) {
       const std::int32_t col_end = std::min<std::int32_t>(width, (tx + 1) * kTile);
       const std::int32_t row_end = std::min<std::int32_t>(height, (ty + 1) * kTile);
-      const std::int32_t col_begin = std::min(tx * kTile + kStart, col_end - 1);
-      const std::int32_t row_begin = std::min(ty * kTile + kStart, row_end - 1);
+      const std::int32_t col_begin = std::min(tx * kTile + kStartCol, col_end - 1);
+      const std::int32_t row_begin = std::min(ty * kTile + kStartRow, row_end - 1);
       std::size_t n = 0;
-      for (std::int32_t j = row_begin; j < row_end; j += kStep) {
+      for (std::int32_t j = row_begin; j < row_end; j += kStepRow) {
         const Pixel* r = rows.row(j);
-        for (std::int32_t i = col_begin; i < col_end; i += kStep) ws.samples[n++] = r[i];
+        for (std::int32_t i = col_begin; i < col_end; i += kStepCol) ws.samples[n++] = r[i];
       }
       const std::size_t t = static_cast<std::size_t>(ty * g.tiles_x + tx);
       estimate_level(ws.samples.data(), ws.sample_scratch.data(), n, ws.tile_background_adu[t],
@@ -198,6 +202,9 @@ void unite(std::array<std::uint32_t, kMaxRuns>& parent, std::uint32_t a, std::ui
   }
 }
 
+// The run scan reads eight mask bytes as one word, first byte lowest.
+static_assert(std::endian::native == std::endian::little, "centroid.cpp assumes little-endian");
+
 // Smooths, thresholds and labels; returns the number of runs (sets truncated when full).
 template <typename Pixel>
 std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
@@ -207,7 +214,8 @@ std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::in
   std::size_t prev_end = 0;
   std::int32_t band = -1;
   std::int32_t* vs = ws.vertical_sum.data();
-  std::int32_t* thr = ws.row_threshold.data();
+  std::uint8_t* mask = ws.row_mask.data();
+  std::fill(ws.row_mask.begin(), ws.row_mask.end(), std::uint8_t{0});
   for (std::int32_t j = 0; j < height; ++j) {
     const Lerp ly = lerp_axis(j, g.tiles_y);
     if (ly.lower != band) {
@@ -215,35 +223,43 @@ std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::in
       threshold_columns(ws, g, ly.lower, width, k_sigma, ws.threshold_top.data());
       threshold_columns(ws, g, ly.upper, width, k_sigma, ws.threshold_bottom.data());
     }
-    const float wy = ly.weight_upper;
-    for (std::int32_t i = 0; i < width; ++i) {
-      const float t = ws.threshold_top[i] + (ws.threshold_bottom[i] - ws.threshold_top[i]) * wy;
-      thr[i] = static_cast<std::int32_t>(t);
-    }
-    // The outermost rows and columns are not thresholded: their smoothed value repeats edge
-    // pixels and is noisier than the threshold assumes. Stars there are border stars anyway.
-    thr[0] = thr[width - 1] = std::numeric_limits<std::int32_t>::max();
     if (j == 0 || j == height - 1) {
+      // The outermost rows and columns are not thresholded: their smoothed value repeats edge
+      // pixels and is noisier than the threshold assumes. Stars there are border stars anyway.
       prev_begin = prev_end = n_runs;
       continue;
     }
-    const Pixel* r0 = rows.row(std::max(j - 1, 0));
+    const float wy = ly.weight_upper;
+    const float* top = ws.threshold_top.data();
+    const float* bottom = ws.threshold_bottom.data();
+    const Pixel* r0 = rows.row(j - 1);
     const Pixel* r1 = rows.row(j);
-    const Pixel* r2 = rows.row(std::min(j + 1, height - 1));
+    const Pixel* r2 = rows.row(j + 1);
     for (std::int32_t i = 0; i < width; ++i) {
       vs[i + 1] = static_cast<std::int32_t>(r0[i]) + 2 * static_cast<std::int32_t>(r1[i]) +
                   static_cast<std::int32_t>(r2[i]);
     }
     vs[0] = vs[1];
     vs[width + 1] = vs[width];
+    for (std::int32_t i = 0; i < width; ++i) {
+      const auto thr = static_cast<std::int32_t>(top[i] + (bottom[i] - top[i]) * wy);
+      mask[i] = static_cast<std::uint8_t>(vs[i] + 2 * vs[i + 1] + vs[i + 2] > thr);
+    }
+    mask[0] = 0;
+    mask[width - 1] = 0;
     const std::size_t row_begin = n_runs;
     std::int32_t i = 0;
     while (i < width) {
-      // Skip quickly over columns below threshold.
-      while (i < width && vs[i] + 2 * vs[i + 1] + vs[i + 2] <= thr[i]) ++i;
-      if (i == width) break;
+      // Skip eight columns at a time while none is above threshold (mask is zero-padded).
+      std::uint64_t word = 0;
+      std::memcpy(&word, mask + i, sizeof word);
+      if (word == 0) {
+        i += 8;
+        continue;
+      }
+      i += std::countr_zero(word) / 8;
       const std::int32_t begin = i;
-      while (i < width && vs[i] + 2 * vs[i + 1] + vs[i + 2] > thr[i]) ++i;
+      while (mask[i] != 0) ++i;
       if (n_runs == kMaxRuns) {
         truncated = true;
         return n_runs;
@@ -366,33 +382,52 @@ struct Box {
 // Finds the spikes of `box` and the highest remaining pixel: a spike stands above the mean of its
 // 4-neighbours by more than kSpikeSigmas noise and by more than `spike_fraction` of its own
 // background-subtracted value. A PSF of sigma 1 px peaks 37 % above that mean, one of 0.8 px 50 %.
+// Pixels on the frame edge are not checked (their stars are flagged border).
 template <typename Pixel>
 void find_spikes(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
                  const Box& box, float background, float sigma, float spike_fraction,
                  Spikes& spikes, std::int32_t& peak_value) {
   peak_value = std::numeric_limits<std::int32_t>::min();
-  const double min_excess = static_cast<double>(kSpikeSigmas * sigma);
+  // Interior pixels compare in integers, scaled by their four neighbours: 4 v - sum > 4 x limit.
+  const float min_excess4 = 4.0f * kSpikeSigmas * sigma;
+  const float fraction4 = 4.0f * spike_fraction;
   for (std::int32_t j = box.r_begin; j < box.r_end; ++j) {
     const Pixel* p = rows.row(j);
+    const bool row_inside = j > 0 && j + 1 < height;
+    const Pixel* above = row_inside ? rows.row(j - 1) : p;
+    const Pixel* below = row_inside ? rows.row(j + 1) : p;
     for (std::int32_t i = box.c_begin; i < box.c_end; ++i) {
       const std::int32_t v = p[i];
-      std::int32_t sum_nb = 0;
-      int n = 0;
-      if (i > 0) sum_nb += p[i - 1], ++n;
-      if (i + 1 < width) sum_nb += p[i + 1], ++n;
-      if (j > 0) sum_nb += rows.at(i, j - 1), ++n;
-      if (j + 1 < height) sum_nb += rows.at(i, j + 1), ++n;
-      const double excess = v - static_cast<double>(sum_nb) / n;
-      if (spikes.count < kMaxSpikesPerStar && excess > min_excess &&
-          excess > static_cast<double>(spike_fraction) * (v - static_cast<double>(background))) {
+      if (!row_inside || i == 0 || i + 1 == width) {
+        peak_value = std::max(peak_value, v);  // edge pixels: border stars, not checked
+        continue;
+      }
+      const std::int32_t sum_nb = p[i - 1] + p[i + 1] + above[i] + below[i];
+      const auto excess4 = static_cast<float>(4 * v - sum_nb);
+      if (excess4 > min_excess4 && excess4 > fraction4 * (static_cast<float>(v) - background) &&
+          spikes.count < kMaxSpikesPerStar) {
         spikes.col[spikes.count] = i;
         spikes.row[spikes.count] = j;
-        spikes.excess_adu[spikes.count] = excess;
+        spikes.excess_adu[spikes.count] = 0.25 * static_cast<double>(excess4);
         ++spikes.count;
         continue;
       }
       peak_value = std::max(peak_value, v);
     }
+  }
+}
+
+// Gaussian window weights exp(-(first + k - centre)^2 * a) for k < n, by the recurrence
+// w[k+1] = w[k] r[k], r[k+1] = r[k] q (three exponentials instead of n).
+void window_weights(double centre, std::int32_t first, std::int32_t n, double a, double q,
+                    double* w) {
+  const double d0 = first - centre;
+  double wk = std::exp(-d0 * d0 * a);
+  double rk = std::exp(-(2.0 * d0 + 1.0) * a);
+  for (std::int32_t k = 0; k < n; ++k) {
+    w[k] = wk;
+    wk *= rk;
+    rk *= q;
   }
 }
 
@@ -415,6 +450,7 @@ WindowedCentroid windowed_centroid(const FrameRows<Pixel>& rows, std::int32_t wi
       1.0 / (2.0 * static_cast<double>(window_sigma_px) * static_cast<double>(window_sigma_px));
   std::array<double, 2 * kMaxWindowRadiusPx + 1> wc{};
   std::array<double, 2 * kMaxWindowRadiusPx + 1> wr{};
+  const double q = std::exp(-2.0 * inv_two_var);
   double col = col0;
   double row = row0;
   for (int it = 0; it < kMaxCentroidIterations; ++it) {
@@ -425,14 +461,8 @@ WindowedCentroid windowed_centroid(const FrameRows<Pixel>& rows, std::int32_t wi
     const std::int32_t r_begin = std::max(ir - radius, 0);
     const std::int32_t r_end = std::min(ir + radius + 1, height);
     if (c_begin >= c_end || r_begin >= r_end) return out;
-    for (std::int32_t i = c_begin; i < c_end; ++i) {
-      const double d = i - col;
-      wc[static_cast<std::size_t>(i - c_begin)] = std::exp(-d * d * inv_two_var);
-    }
-    for (std::int32_t j = r_begin; j < r_end; ++j) {
-      const double d = j - row;
-      wr[static_cast<std::size_t>(j - r_begin)] = std::exp(-d * d * inv_two_var);
-    }
+    window_weights(col, c_begin, c_end - c_begin, inv_two_var, q, wc.data());
+    window_weights(row, r_begin, r_end - r_begin, inv_two_var, q, wr.data());
     double s = 0.0;
     double sc = 0.0;
     double sr = 0.0;

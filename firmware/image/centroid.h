@@ -43,12 +43,13 @@ const char* to_string(CentroidError error);
 // Capacities of the fixed working memory.
 inline constexpr std::uint32_t kMaxWidthPx = 1024;
 inline constexpr std::uint32_t kMaxHeightPx = 1024;
-inline constexpr std::uint32_t kTileSizePx = 64;       // background/noise tile edge
-inline constexpr std::uint32_t kTileSampleStepPx = 4;  // subsample step inside a tile
+inline constexpr std::uint32_t kTileSizePx = 64;          // background/noise tile edge
+inline constexpr std::uint32_t kTileSampleStepColPx = 8;  // subsample steps inside a tile
+inline constexpr std::uint32_t kTileSampleStepRowPx = 4;
 inline constexpr std::size_t kMaxTilesX = (kMaxWidthPx + kTileSizePx - 1) / kTileSizePx;
 inline constexpr std::size_t kMaxTilesY = (kMaxHeightPx + kTileSizePx - 1) / kTileSizePx;
 inline constexpr std::size_t kTileSamples =
-    (kTileSizePx / kTileSampleStepPx) * (kTileSizePx / kTileSampleStepPx);
+    (kTileSizePx / kTileSampleStepColPx) * (kTileSizePx / kTileSampleStepRowPx);
 inline constexpr std::size_t kMaxRuns = 16384;  // above-threshold row runs per frame
 inline constexpr std::size_t kMaxBlobs = 4096;  // connected components per frame
 inline constexpr std::size_t kMaxStars = 256;   // stars reported per frame
@@ -133,8 +134,8 @@ struct CentroidWorkspace {
   std::array<std::int32_t, kTileSamples> sample_scratch{};
   std::array<float, kMaxWidthPx> threshold_top{};     // smoothed-frame threshold, upper tile row
   std::array<float, kMaxWidthPx> threshold_bottom{};  // and lower tile row, at each column
-  std::array<std::int32_t, kMaxWidthPx> row_threshold{};
   std::array<std::int32_t, kMaxWidthPx + 2> vertical_sum{};
+  std::array<std::uint8_t, kMaxWidthPx + 8> row_mask{};  // above threshold; zero-padded
   std::array<Run, kMaxRuns> runs{};
   std::array<std::uint32_t, kMaxRuns> parent{};
   std::array<std::int32_t, kMaxRuns> blob_of_root{};
