@@ -18,27 +18,30 @@ std::size_t PairIndex::build(std::span<const CatalogCandidate> candidates,
   inv_bin_ = static_cast<double>(kBins) / max_chord;
   const double max_chord2 = max_chord * max_chord;
   std::array<std::uint32_t, kBins + 1> counts{};
+  const std::size_t count = std::min(stars.size(), kMaxPatternStars);
+  for (std::size_t m = 0; m < count; ++m) {
+    const Eigen::Vector3d& d = candidates[stars[m]].dir_cat;
+    x_[m] = static_cast<float>(d.x());
+    y_[m] = static_cast<float>(d.y());
+    z_[m] = static_cast<float>(d.z());
+  }
+  const auto max_chord2_f = static_cast<float>(max_chord2);
   std::size_t n = 0;
   std::size_t stars_indexed = 0;
-  for (std::size_t m = 0; m < stars.size(); ++m) {
-    const Eigen::Vector3d& dm = candidates[stars[m]].dir_cat;
-    const std::size_t before = n;
-    bool full = false;
+  for (std::size_t m = 0; m < count; ++m) {
+    // Star m adds at most m pairs; stop before a star that might not fit whole.
+    if (n + m > kMaxPatternPairs) break;
+    // Branch-free: every pair is written, the count advances only for close pairs (the
+    // squared chord is kept here and turned into the chord below).
     for (std::size_t l = 0; l < m; ++l) {
-      const double chord2 = (candidates[stars[l]].dir_cat - dm).squaredNorm();
-      if (chord2 > max_chord2) continue;
-      if (n == kMaxPatternPairs) {
-        full = true;
-        break;
-      }
-      unsorted_[n++] = {stars[l], stars[m], static_cast<float>(std::sqrt(chord2))};
-    }
-    if (full) {
-      n = before;
-      break;
+      const float dx = x_[l] - x_[m], dy = y_[l] - y_[m], dz = z_[l] - z_[m];
+      const float chord2 = dx * dx + dy * dy + dz * dz;
+      unsorted_[n] = {stars[l], stars[m], chord2};
+      n += chord2 <= max_chord2_f ? 1 : 0;
     }
     stars_indexed = m + 1;
   }
+  for (std::size_t k = 0; k < n; ++k) unsorted_[k].chord = std::sqrt(unsorted_[k].chord);
   for (std::size_t k = 0; k < n; ++k) {
     ++counts[bin_of(static_cast<double>(unsorted_[k].chord)) + 1];
   }

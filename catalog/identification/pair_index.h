@@ -25,8 +25,8 @@ class PairIndex {
 
   // Indexes all pairs of `stars` (indices into `candidates`, brightest first) whose chord is
   // at most `max_chord`. Stars are added in order with all their pairs to brighter stars; when
-  // the next star's pairs would overflow kMaxPatternPairs, it and the fainter ones are left
-  // out. Returns the number of stars indexed.
+  // the next star could overflow kMaxPatternPairs (one pair per brighter star), it and the
+  // fainter ones are left out. Returns the number of stars indexed.
   std::size_t build(std::span<const CatalogCandidate> candidates,
                     std::span<const std::uint16_t> stars, double max_chord);
 
@@ -43,6 +43,8 @@ class PairIndex {
   double inv_bin_ = 0.0;
   std::size_t size_ = 0;
   std::array<std::uint32_t, kBins + 1> bin_start_{};
+  // The pattern stars' directions, contiguous, for the all-pairs pass.
+  std::array<float, kMaxPatternStars> x_{}, y_{}, z_{};
   std::array<PatternPair, kMaxPatternPairs> unsorted_{};
   std::array<PatternPair, kMaxPatternPairs> pairs_{};
 };

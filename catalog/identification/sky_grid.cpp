@@ -11,7 +11,7 @@ namespace zenith::catalog {
 bool SkyGrid::tangent(const Eigen::Vector3d& dir, double& xi, double& eta,
                       double& cos_centre) const {
   cos_centre = dir.dot(centre_);
-  if (cos_centre < std::cos(kMaxRadiusRad)) return false;
+  if (cos_centre < min_cos_) return false;
   xi = dir.dot(east_) / cos_centre;
   eta = dir.dot(north_) / cos_centre;
   return true;
@@ -21,6 +21,7 @@ void SkyGrid::build(const Eigen::Vector3d& centre_cat,
                     std::span<const CatalogCandidate> candidates) {
   assert(candidates.size() <= kMaxCandidates);
   candidates_ = candidates;
+  min_cos_ = std::cos(kMaxRadiusRad);
   centre_ = centre_cat.normalized();
   // Any axis not along the centre gives a tangent basis.
   const Eigen::Vector3d helper =
@@ -89,9 +90,8 @@ int SkyGrid::nearest(const Eigen::Vector3d& dir_cat, double tolerance_rad) const
   const auto x1 = static_cast<std::size_t>(std::clamp(gx + reach, 0.0, last));
   const auto y0 = static_cast<std::size_t>(std::clamp(gy - reach, 0.0, last));
   const auto y1 = static_cast<std::size_t>(std::clamp(gy + reach, 0.0, last));
-  // Compare squared chords: |a - b|^2 = (2 sin(angle / 2))^2.
-  const double max_chord = 2.0 * std::sin(0.5 * tolerance_rad);
-  double best = max_chord * max_chord;
+  // Compare squared chords: |a - b| = 2 sin(angle / 2), the angle to 1e-7 below a degree.
+  double best = tolerance_rad * tolerance_rad;
   int best_index = -1;
   for (std::size_t cy = y0; cy <= y1; ++cy) {
     for (std::size_t cx = x0; cx <= x1; ++cx) {

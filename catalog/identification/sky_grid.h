@@ -44,6 +44,7 @@ class SkyGrid {
   Eigen::Vector3d centre_ = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d east_ = Eigen::Vector3d::UnitX();
   Eigen::Vector3d north_ = Eigen::Vector3d::UnitY();
+  double min_cos_ = 0.0;  // cos(kMaxRadiusRad)
   double min_xi_ = 0.0;
   double min_eta_ = 0.0;
   double inv_cell_ = 1.0;

@@ -138,12 +138,14 @@ std::size_t StarIdentifier::select_pattern_stars(const IdentificationPrior& prio
   const std::size_t m =
       std::min({nc, kMaxPatternStars,
                 std::max(config_.pattern_detections, static_cast<std::size_t>(wanted))});
-  std::partial_sort(by_vmag_.begin(), by_vmag_.begin() + static_cast<std::ptrdiff_t>(m),
-                    by_vmag_.begin() + static_cast<std::ptrdiff_t>(nc),
-                    [&](std::uint16_t a, std::uint16_t b) {
-                      return candidates_[a].vmag < candidates_[b].vmag ||
-                             (candidates_[a].vmag == candidates_[b].vmag && a < b);
-                    });
+  const auto brighter = [&](std::uint16_t a, std::uint16_t b) {
+    return candidates_[a].vmag < candidates_[b].vmag ||
+           (candidates_[a].vmag == candidates_[b].vmag && a < b);
+  };
+  const auto first = by_vmag_.begin();
+  const auto mid = first + static_cast<std::ptrdiff_t>(m);
+  std::nth_element(first, mid, first + static_cast<std::ptrdiff_t>(nc), brighter);
+  std::sort(first, mid, brighter);
   return m;
 }
 
@@ -191,7 +193,8 @@ AttitudeFit StarIdentifier::refine(Matches& matches, double focal_scale, double 
     const bool wide = round < kWideRounds;
     match_all(fit.r_cam_from_cat, fit.focal_scale, wide ? kWideFactor * tolerance_px : tolerance_px,
               matches);
-    if (matches.size() <= kFittedStars) break;
+    // A true hypothesis keeps the stars it was seeded with; a false one loses them.
+    if (matches.size() < kFittedStars + kQuickHits) break;
     fit =
         fit_attitude_and_scale(matches.span(), detections_, candidates_, camera_, fit.focal_scale);
     if (!wide && matches.size() == previous) break;
