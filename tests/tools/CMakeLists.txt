@@ -1,4 +1,12 @@
+# tools_tests: every *_test.cpp here. CLI tests run the built `zenith` program (path in
+# ZENITH_CLI) against the default catalog of the build tree.
 file(GLOB tools_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(tools_test_sources)
-  zenith_add_test_binary(tools_tests SOURCES ${tools_test_sources} LIBS zenith_firmware)
+  zenith_add_test_binary(tools_tests SOURCES ${tools_test_sources}
+    LIBS zenith_firmware nlohmann_json::nlohmann_json)
+  add_dependencies(tools_tests zenith zenith_catalog_default)
+  target_compile_definitions(tools_tests PRIVATE ZENITH_CLI="$<TARGET_FILE:zenith>")
 endif()
+add_test(NAME tools.cli_end_to_end
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_end_to_end.sh $<TARGET_FILE:zenith>)
+set_tests_properties(tools.cli_end_to_end PROPERTIES TIMEOUT 900)

@@ -1,11 +1,16 @@
 # zenith: the host CLI. One source file per command group (catalog_command.cpp, ...), each
 # registered in main.cpp with one register_<group>_command(app) call.
 add_executable(zenith
+  attitude_command.cpp
+  calibrate_command.cpp
   catalog_command.cpp
+  cli_support.cpp
+  simulate_command.cpp
   main.cpp
   mapped_file.cpp
 )
 target_link_libraries(zenith PRIVATE zenith_common zenith_catalog zenith_catalog_builder
+  zenith_firmware zenith_hal_frame_file zenith_hal_sim
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 # Built into bin/ so that ../share/zenith/stars.zcat finds the default catalog in the build tree
 # exactly as in the installed tree.

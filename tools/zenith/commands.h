@@ -10,4 +10,13 @@ namespace zenith::tools {
 // `zenith catalog build|info|cone` (catalog_command.cpp).
 void register_catalog_command(CLI::App& app);
 
+// `zenith simulate` (simulate_command.cpp).
+void register_simulate_command(CLI::App& app);
+
+// `zenith calibrate` (calibrate_command.cpp).
+void register_calibrate_command(CLI::App& app);
+
+// `zenith attitude` (attitude_command.cpp).
+void register_attitude_command(CLI::App& app);
+
 }  // namespace zenith::tools

@@ -1,17 +1,26 @@
-// zenith: the host command-line tool (catalog, and later calibrate, attitude, simulate).
+// zenith: the host command-line tool (catalog, simulate, calibrate, attitude).
+// Exit status: 0 a valid result, 2 a usage error, 3 unreadable input, 4 no valid solution.
 #include <cstdio>
 #include <exception>
 
+#include "tools/zenith/cli_support.h"
 #include "tools/zenith/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Zenith star sensor host tool"};
   app.require_subcommand(1);
   zenith::tools::register_catalog_command(app);
+  zenith::tools::register_simulate_command(app);
+  zenith::tools::register_calibrate_command(app);
+  zenith::tools::register_attitude_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int status = app.exit(e);
+    return status == 0 ? 0 : static_cast<int>(zenith::tools::ExitStatus::kUsage);
+  } catch (const zenith::tools::CommandError& e) {
+    std::fprintf(stderr, "zenith: %s\n", e.what());
+    return static_cast<int>(e.status());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "zenith: %s\n", e.what());
     return 1;

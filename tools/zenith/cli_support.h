@@ -1,0 +1,91 @@
+// What the calibrate, attitude and simulate commands of the `zenith` CLI share: exit statuses,
+// the observing options (time, site, Earth orientation, weather, base attitude, optics,
+// catalog) and frame files loaded into memory. Host code: failures throw CommandError.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "calib/frames.h"
+#include "calib/optics.h"
+#include "catalog/astrometry.h"
+#include "catalog/catalog.h"
+#include "hal/frame_file/frame_file.h"
+#include "tools/zenith/mapped_file.h"
+
+namespace zenith::tools {
+
+// Exit statuses of the CLI contract: 0 a valid result, 2 a usage error, 3 unreadable input,
+// 4 no valid solution.
+enum class ExitStatus : int { kOk = 0, kUsage = 2, kUnreadableInput = 3, kNoSolution = 4 };
+
+class CommandError : public std::runtime_error {
+ public:
+  CommandError(ExitStatus status, const std::string& message)
+      : std::runtime_error(message), status_(status) {}
+  ExitStatus status() const { return status_; }
+
+ private:
+  ExitStatus status_;
+};
+
+struct ObservingOptions {
+  std::optional<std::string> utc;  // ISO 8601; else the frame's own time
+  std::optional<double> lat_deg, lon_deg;
+  std::optional<double> height_m;
+  double dut1_s = 0.0;
+  double pressure_hpa = 0.0;
+  double temperature_c = 15.0;
+  double humidity = 0.0;
+  std::string base_attitude = "0,0,0";  // heading,pitch,roll in degrees
+  std::string optics_file;
+  std::string catalog_file;
+  bool accept_dubious_year = false;
+};
+
+// Adds --utc, --lat, --lon, --height, --dut1, --pressure, --temperature, --humidity,
+// --base-attitude, --optics, --catalog, --accept-dubious-year to `command`.
+void add_observing_options(CLI::App& command, ObservingOptions& options);
+
+// Heading, pitch, roll from "H,P,R" in degrees.
+calib::BaseAttitude parse_base_attitude(const std::string& text);
+
+// Nominal optics from a JSON file ({"focal_length_mm", "pixel_pitch_x_mm", "pixel_pitch_y_mm",
+// "width_px", "height_px"}; missing keys keep the seed's sensor), or the seed's sensor.
+calib::Optics load_optics(const std::string& path);
+
+// A frame file in memory.
+struct LoadedFrame {
+  std::string path;
+  std::vector<std::byte> pixels;
+  hal::FrameFileInfo info;
+  hal::FrameView view() const;
+};
+LoadedFrame load_frame(const std::string& path);
+
+// The observing conditions of a frame: the options where given, else the frame's header
+// (FITS DATE-AVG / DATE-OBS + EXPTIME/2, SITELAT/SITELONG/SITEELEV). Usage error when
+// neither gives the time or the site.
+catalog::ObservingConditions conditions_for(const ObservingOptions& options,
+                                            const hal::FrameFileInfo* frame);
+
+// The catalog of --catalog or the default one, mapped and validated.
+class OpenCatalog {
+ public:
+  explicit OpenCatalog(const std::string& path);
+  const catalog::CatalogView& view() const { return view_; }
+
+ private:
+  std::unique_ptr<MappedFile> file_;
+  catalog::CatalogView view_;
+};
+
+// ISO 8601 text of a UTC instant.
+std::string iso_from_utc(const catalog::UtcInstant& utc);
+
+}  // namespace zenith::tools
