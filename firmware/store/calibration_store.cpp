@@ -192,10 +192,19 @@ Slot CalibrationStore::older_slot(Slot first) const {
 }
 
 Status<StoreError> CalibrationStore::read_payload(Slot slot, std::span<std::byte> out) {
-  if (auto e = flash_.read(slot_offset(slot) + kRecordHeaderBytes, out);
+  // The slot was verified at mount; check its CRC again, flash can degrade while we run.
+  std::array<std::byte, kRecordHeaderBytes> header;
+  std::array<std::byte, kRecordCrcBytes> stored;
+  const std::size_t offset = slot_offset(slot);
+  if (auto e = flash_.read(offset, header); e != hal::HalError::kNone) return flash_failed(e);
+  if (auto e = flash_.read(offset + kRecordHeaderBytes, out); e != hal::HalError::kNone) {
+    return flash_failed(e);
+  }
+  if (auto e = flash_.read(offset + kRecordHeaderBytes + out.size(), stored);
       e != hal::HalError::kNone) {
     return flash_failed(e);
   }
+  if (crc32c(out, crc32c(header)) != get_u32(stored.data())) return StoreError::kVerifyFailed;
   return Status<StoreError>::success();
 }
 
@@ -204,16 +213,6 @@ Result<std::size_t, StoreError> CalibrationStore::read_active(std::span<std::byt
   if (out.size() < active_.length_bytes) return StoreError::kBufferTooSmall;
   const auto payload = out.first(active_.length_bytes);
   if (auto read = read_payload(active_.slot, payload); !read) return read.error();
-  // The record was verified at mount; check again, flash can degrade while we run.
-  std::array<std::byte, kRecordHeaderBytes> header;
-  std::array<std::byte, kRecordCrcBytes> stored;
-  const std::size_t offset = slot_offset(active_.slot);
-  if (auto e = flash_.read(offset, header); e != hal::HalError::kNone) return flash_failed(e);
-  if (auto e = flash_.read(offset + kRecordHeaderBytes + payload.size(), stored);
-      e != hal::HalError::kNone) {
-    return flash_failed(e);
-  }
-  if (crc32c(payload, crc32c(header)) != get_u32(stored.data())) return StoreError::kVerifyFailed;
   return payload.size();
 }
 
@@ -318,15 +317,6 @@ Status<StoreError> CalibrationStore::restore_previous() {
   const SlotState p = state(*previous);
   const auto payload = std::span(restore_buffer_).first(p.length_bytes);
   if (auto read = read_payload(*previous, payload); !read) return read;
-  std::array<std::byte, kRecordHeaderBytes> header;
-  std::array<std::byte, kRecordCrcBytes> stored;
-  const std::size_t offset = slot_offset(*previous);
-  if (auto e = flash_.read(offset, header); e != hal::HalError::kNone) return flash_failed(e);
-  if (auto e = flash_.read(offset + kRecordHeaderBytes + payload.size(), stored);
-      e != hal::HalError::kNone) {
-    return flash_failed(e);
-  }
-  if (crc32c(payload, crc32c(header)) != get_u32(stored.data())) return StoreError::kVerifyFailed;
   return save_in_pair(Slot::kSelfA, p.origin, p.origin_sequence, payload);
 }
 

@@ -110,6 +110,7 @@ class CalibrationStore {
   std::size_t slot_offset(Slot slot) const;
   SlotState& state(Slot slot) { return slots_[static_cast<std::size_t>(slot)]; }
   Status<StoreError> scan(Slot slot);
+  // Reads a slot's payload (out.size() bytes) and checks the record's CRC again.
   Status<StoreError> read_payload(Slot slot, std::span<std::byte> out);
   Status<StoreError> write_slot(Slot slot, const RecordHeader& header,
                                 std::span<const std::byte> payload);

@@ -12,6 +12,7 @@
 #include "firmware/protocol/command.h"
 #include "firmware/protocol/input_sentences.h"
 #include "firmware/protocol/response.h"
+#include "tests/firmware/protocol_test_util.h"
 
 namespace zenith::firmware::protocol {
 namespace {
@@ -127,17 +128,7 @@ TEST_F(ProtocolDocumentFormatTest, ResponsesAreWrittenAsDocumented) {
 }
 
 TEST_F(ProtocolDocumentFormatTest, FrameOutputIsWrittenAsDocumented) {
-  AttitudeReport r;
-  r.utc_seconds_of_day = 11 * 3600 + 53 * 60 + 39.343;
-  r.heading_deg = 123.45678;
-  r.pitch_deg = -1.23456;
-  r.roll_deg = 0.54321;
-  r.sigma_heading_deg = 0.00123;
-  r.sigma_pitch_deg = 0.00046;
-  r.sigma_roll_deg = 0.00067;
-  r.stars = 12;
-  r.calibration_sequence = 3;
-  r.status = AttitudeStatus::kBase;
+  const AttitudeReport r = testing::sample_attitude_report();
   expect_documented(format_att(buffer_, r));
   expect_documented(format_hdt(buffer_, r));
   expect_documented(format_ths(buffer_, r));

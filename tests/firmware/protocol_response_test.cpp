@@ -10,6 +10,7 @@
 namespace zenith::firmware::protocol {
 namespace {
 
+using testing::sample_attitude_report;
 using testing::with_checksum;
 
 std::string line(const SentenceResult& result) {
@@ -91,23 +92,8 @@ TEST_F(ResponseTest, CalibrationReports) {
             expected("PZEN,CAL,PARAM,7,3,-1.250000000e-05"));
 }
 
-AttitudeReport sample_report() {
-  AttitudeReport r;
-  r.utc_seconds_of_day = 11 * 3600 + 53 * 60 + 39.343;
-  r.heading_deg = 123.45678;
-  r.pitch_deg = -1.23456;
-  r.roll_deg = 0.54321;
-  r.sigma_heading_deg = 0.00123;
-  r.sigma_pitch_deg = 0.00046;
-  r.sigma_roll_deg = 0.00067;
-  r.stars = 12;
-  r.calibration_sequence = 3;
-  r.status = AttitudeStatus::kBase;
-  return r;
-}
-
 TEST_F(ResponseTest, AttitudeSentences) {
-  const AttitudeReport r = sample_report();
+  const AttitudeReport r = sample_attitude_report();
   EXPECT_EQ(line(format_att(buffer_, r)),
             expected("PZEN,ATT,115339.343,123.4568,-1.2346,0.5432,0.0012,0.0005,0.0007,12,3,0"));
   EXPECT_EQ(line(format_hdt(buffer_, r)), expected("HEHDT,123.457,T"));
@@ -117,7 +103,7 @@ TEST_F(ResponseTest, AttitudeSentences) {
 }
 
 TEST_F(ResponseTest, CameraAttitudeIsFlaggedAndNotAHeading) {
-  AttitudeReport r = sample_report();
+  AttitudeReport r = sample_attitude_report();
   r.status = AttitudeStatus::kCamera;
   r.calibration_sequence = 0;
   EXPECT_EQ(line(format_att(buffer_, r)),
@@ -129,7 +115,7 @@ TEST_F(ResponseTest, CameraAttitudeIsFlaggedAndNotAHeading) {
 }
 
 TEST_F(ResponseTest, NoSolutionHasEmptyAngles) {
-  AttitudeReport r = sample_report();
+  AttitudeReport r = sample_attitude_report();
   r.status = AttitudeStatus::kNoSolution;
   r.stars = 1;
   EXPECT_EQ(line(format_att(buffer_, r)), expected("PZEN,ATT,115339.343,,,,,,,1,3,2"));
@@ -137,7 +123,7 @@ TEST_F(ResponseTest, NoSolutionHasEmptyAngles) {
 }
 
 TEST_F(ResponseTest, LongestAttitudeStillFitsByDroppingDecimals) {
-  AttitudeReport r = sample_report();
+  AttitudeReport r = sample_attitude_report();
   r.utc_seconds_of_day = 86399.999;
   r.heading_deg = 359.99991;
   r.pitch_deg = -89.99991;

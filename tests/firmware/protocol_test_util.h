@@ -1,4 +1,5 @@
-// Helpers for the protocol tests: build a checksummed line, and feed bytes to an assembler.
+// Helpers for the protocol tests: build a checksummed line, feed bytes to an assembler, and
+// the attitude of the documented examples.
 #pragma once
 
 #include <cstdio>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "firmware/protocol/nmea.h"
+#include "firmware/protocol/response.h"
 
 namespace zenith::firmware::protocol::testing {
 
@@ -24,6 +26,22 @@ inline std::vector<std::string> feed(LineAssembler& assembler, std::string_view 
     if (auto line = assembler.push(static_cast<std::byte>(c))) lines.emplace_back(*line);
   }
   return lines;
+}
+
+// The base attitude of the examples in PROTOCOL.md.
+inline AttitudeReport sample_attitude_report() {
+  AttitudeReport r;
+  r.utc_seconds_of_day = 11 * 3600 + 53 * 60 + 39.343;
+  r.heading_deg = 123.45678;
+  r.pitch_deg = -1.23456;
+  r.roll_deg = 0.54321;
+  r.sigma_heading_deg = 0.00123;
+  r.sigma_pitch_deg = 0.00046;
+  r.sigma_roll_deg = 0.00067;
+  r.stars = 12;
+  r.calibration_sequence = 3;
+  r.status = AttitudeStatus::kBase;
+  return r;
 }
 
 }  // namespace zenith::firmware::protocol::testing

@@ -14,17 +14,10 @@
 namespace zenith::firmware::store {
 namespace {
 
+using testing::make_record;
 using testing::PowerCutFlash;
 
 constexpr std::size_t kBlockBytes = 1024;
-
-std::vector<std::byte> make_record(unsigned seed, std::size_t length) {
-  std::vector<std::byte> record(length);
-  for (std::size_t i = 0; i < length; ++i) {
-    record[i] = static_cast<std::byte>((seed * 97 + i * 13 + (i >> 2)) & 0xFF);
-  }
-  return record;
-}
 
 // The active record after a reboot, or nullopt when uncalibrated.
 std::optional<std::vector<std::byte>> boot(PowerCutFlash& flash) {

@@ -12,18 +12,11 @@
 namespace zenith::firmware::store {
 namespace {
 
+using testing::make_record;
 using testing::PowerCutFlash;
 
 constexpr std::size_t kBlocks = kSlotCount;
 constexpr std::size_t kBlockBytes = 1024;
-
-std::vector<std::byte> make_record(unsigned seed, std::size_t length) {
-  std::vector<std::byte> record(length);
-  for (std::size_t i = 0; i < length; ++i) {
-    record[i] = static_cast<std::byte>((seed * 131 + i * 7 + (i >> 3)) & 0xFF);
-  }
-  return record;
-}
 
 std::vector<std::byte> active_record(CalibrationStore& store) {
   std::vector<std::byte> out(kMaxCalibrationRecordBytes);

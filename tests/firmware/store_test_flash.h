@@ -3,6 +3,7 @@
 // step: each programmed byte is a step, and so is each kEraseChunkBytes piece of an erase.
 // The step at which power goes is torn (a byte gets only some of its bits cleared; an erase
 // chunk gets some bits set), and every later call fails with kIo until power_on().
+// make_record() gives the tests distinct record contents.
 #pragma once
 
 #include <cstddef>
@@ -142,5 +143,14 @@ class PowerCutFlash : public hal::Flash {
   std::size_t stuck_offset_ = SIZE_MAX;
   std::byte stuck_mask_{0};
 };
+
+// A record of `length` bytes whose contents depend on `seed`.
+inline std::vector<std::byte> make_record(unsigned seed, std::size_t length) {
+  std::vector<std::byte> record(length);
+  for (std::size_t i = 0; i < length; ++i) {
+    record[i] = static_cast<std::byte>((seed * 131 + i * 7 + (i >> 3)) & 0xFF);
+  }
+  return record;
+}
 
 }  // namespace zenith::firmware::store::testing
