@@ -252,27 +252,42 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
     solution.params = params_from_fits(options.model, fit_x, fit_y, scale_px);
     if (pass >= options.max_rejection_passes) break;
 
+    // Standardised residuals r sqrt(w) / sqrt(1 - h), h the star's leverage: raw residuals of
+    // well-constrained stars (frame corners) are smaller than the noise, so without this the
+    // rejection would trim good low-leverage stars and shrink the noise estimate.
     std::size_t k = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!ws.active[i]) continue;
+      const StarObservation& star = stars[i];
       const Eigen::Vector2d residual =
-          reference_from_measured(solution.params, stars[i].measured_px) - ws.reference_px[i];
-      ws.scratch_x[k] = residual.x();
-      ws.scratch_y[k] = residual.y();
+          reference_from_measured(solution.params, star.measured_px) - ws.reference_px[i];
+      const double w = star.weight / mean_weight;
+      const double u = star.measured_px.x() / scale_px, v = star.measured_px.y() / scale_px;
+      const double h_x =
+          w * (fit_x.r_inverse.transpose() * axis_regressors(layout, u, v, false)).squaredNorm();
+      const double h_y =
+          w * (fit_y.r_inverse.transpose() * axis_regressors(layout, u, v, true)).squaredNorm();
+      // A star with leverage 1 fixes its own fit and cannot be tested: standardised to 0.
+      constexpr double kMaxLeverage = 1.0 - 1e-9;
+      ws.scratch_x[k] = h_x < kMaxLeverage ? residual.x() * std::sqrt(w / (1.0 - h_x)) : 0.0;
+      ws.scratch_y[k] = h_y < kMaxLeverage ? residual.y() * std::sqrt(w / (1.0 - h_y)) : 0.0;
+      ws.order[i] = static_cast<std::uint32_t>(k);
       ++k;
     }
-    const RobustScale rx = robust_scale(std::span(ws.scratch_x).first(k));
-    const RobustScale ry = robust_scale(std::span(ws.scratch_y).first(k));
+    // Robust scale from copies (robust_scale reorders), then test each star's own value.
+    std::copy_n(ws.scratch_x.begin(), k, ws.scratch_x.begin() + static_cast<std::ptrdiff_t>(k));
+    std::copy_n(ws.scratch_y.begin(), k, ws.scratch_y.begin() + static_cast<std::ptrdiff_t>(k));
+    const RobustScale rx = robust_scale(std::span(ws.scratch_x).subspan(k, k));
+    const RobustScale ry = robust_scale(std::span(ws.scratch_y).subspan(k, k));
     const double limit_x = options.rejection_sigma * std::max(rx.sigma, options.rejection_floor_px);
     const double limit_y = options.rejection_sigma * std::max(ry.sigma, options.rejection_floor_px);
     std::size_t rejected = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!ws.active[i]) continue;
-      const Eigen::Vector2d residual =
-          reference_from_measured(solution.params, stars[i].measured_px) - ws.reference_px[i];
+      const std::size_t j = ws.order[i];
       // Marked in `order` first: a pass that would leave too few stars is not applied.
-      const bool outlier = std::abs(residual.x() - rx.centre) > limit_x ||
-                           std::abs(residual.y() - ry.centre) > limit_y;
+      const bool outlier = std::abs(ws.scratch_x[j] - rx.centre) > limit_x ||
+                           std::abs(ws.scratch_y[j] - ry.centre) > limit_y;
       ws.order[i] = outlier ? 1u : 0u;
       rejected += outlier ? 1 : 0;
     }

@@ -64,8 +64,11 @@ struct ValidityLimits {
 
 struct SolveOptions {
   CalibrationModel model = CalibrationModel::kFourteenParameter;
-  Optics optics;                     // nominal optics of the reference coordinates
-  double rejection_sigma = 3.0;      // reject |residual| > k * 1.4826 MAD on either axis
+  Optics optics;  // nominal optics of the reference coordinates
+  // Reject a standardised residual beyond k * 1.4826 MAD on x or y. 4, not 3: the MAD of 20
+  // residuals scatters by about 26 %, and 3 rejected about 2.5 % of good stars in 20-star
+  // fits, which made the predicted sigma 1.5 times too optimistic (calib/README.md).
+  double rejection_sigma = 4.0;
   double rejection_floor_px = 0.01;  // the MAD sigma is never taken below this
   int max_rejection_passes = 5;      // 0: no rejection
   // Refuse (kIllConditioned) when the predicted mapping error at a frame corner exceeds this
@@ -164,8 +167,8 @@ struct CalibrationWorkspace {
   SystemStorage system;
   std::array<Eigen::Vector2d, kMaxCalibrationStars> reference_px;
   std::array<std::uint32_t, kMaxCalibrationStars> order;
-  std::array<double, kMaxCalibrationStars> scratch_x;
-  std::array<double, kMaxCalibrationStars> scratch_y;
+  std::array<double, 2 * kMaxCalibrationStars> scratch_x;
+  std::array<double, 2 * kMaxCalibrationStars> scratch_y;
   std::array<bool, kMaxCalibrationStars> active;
 };
 
