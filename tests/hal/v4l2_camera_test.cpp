@@ -292,6 +292,10 @@ TEST_F(V4l2CameraTest, WaitsThroughEagainAndTimesOut) {
   EXPECT_EQ(frame.sequence, 5u);
   EXPECT_EQ(frame.data[100], std::byte{9});
   EXPECT_EQ(frame.format, PixelFormat::kMono8);
+  // No timeout at all: a spurious wake-up does not end the wait either.
+  device_.script = {again, again, frame_event(6)};
+  ASSERT_EQ(camera.next_frame(frame, -1), HalError::kNone);
+  EXPECT_EQ(frame.sequence, 6u);
 }
 
 TEST_F(V4l2CameraTest, ErrorBuffersAreRequeuedAndReported) {

@@ -269,7 +269,8 @@ HalError UsbCamera::next_frame(FrameView& frame, int timeout_ms) {
       return error;
     }
     if (device_lost_) return HalError::kDeviceLost;
-    const std::int64_t left_ns = deadline_ns - monotonic_now_ns();
+    // A negative timeout waits for ever, a second of event handling at a time.
+    const std::int64_t left_ns = timeout_ms < 0 ? 1'000'000'000 : deadline_ns - monotonic_now_ns();
     if (left_ns <= 0) return HalError::kTimeout;
     timeval wait{static_cast<time_t>(left_ns / 1'000'000'000),
                  static_cast<suseconds_t>(left_ns % 1'000'000'000 / kNsPerUs)};

@@ -53,9 +53,9 @@ class UsbCamera final : public Camera {
   // Opens the first device with the configured ids (kNotFound if none), claims interface 0,
   // reads the device clock, submits the transfers and starts the stream.
   HalError start() override;
-  // Handles USB events until a frame arrived or timeout_ms passed (kTimeout). kCorrupt for a
-  // damaged or malformed frame, kDeviceLost once the camera was unplugged. Sequence gaps are
-  // reported in FrameView::dropped_before with kNone.
+  // Handles USB events until a frame arrived or timeout_ms (< 0: no limit) passed (kTimeout).
+  // kCorrupt for a damaged or malformed frame, kDeviceLost once the camera was unplugged.
+  // Sequence gaps are reported in FrameView::dropped_before with kNone.
   HalError next_frame(FrameView& frame, int timeout_ms) override;
   // Resubmits the transfer of the frame last returned (next_frame does it too).
   void release_frame() override;

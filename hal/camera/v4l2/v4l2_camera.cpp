@@ -230,6 +230,7 @@ HalError V4l2Camera::next_frame(FrameView& frame, int timeout_ms) {
     const int result = ioctl(VIDIOC_DQBUF, &buffer);
     if (result == -EAGAIN) {
       // Woken without a buffer ready: wait for what is left of the timeout.
+      if (timeout_ms < 0) continue;  // no timeout: wait on
       const std::int64_t left_ns = deadline_ns - monotonic_now_ns();
       if (left_ns <= 0) return HalError::kTimeout;
       wait_ms = static_cast<int>(left_ns / 1'000'000);

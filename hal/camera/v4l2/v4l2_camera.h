@@ -61,7 +61,8 @@ class V4l2Camera final : public Camera {
   // and gain controls and starts streaming. kUnsupported when no format fits; on any error
   // everything is released again.
   HalError start() override;
-  // Waits up to timeout_ms for a frame (poll, then DQBUF; a spurious EAGAIN waits on).
+  // Waits up to timeout_ms (< 0: no limit) for a frame (poll, then DQBUF; a spurious EAGAIN
+  // waits on).
   // kTimeout when none came, kCorrupt for a buffer the driver flagged V4L2_BUF_FLAG_ERROR or
   // that is too short (it is requeued at once), kDeviceLost after ENODEV (the camera must be
   // restarted). A sequence gap is reported in FrameView::dropped_before, with kNone.
