@@ -80,6 +80,16 @@ RenderParams sky_params(std::uint8_t bits, double gain_e_per_adu, double bias_ad
   return p;
 }
 
+// A 256 x 192 frame for the single-star tests (quick under qemu).
+RenderParams small_params(std::uint8_t bits, double gain_e_per_adu, double bias_adu,
+                          std::uint64_t seed) {
+  RenderParams p = sky_params(bits, gain_e_per_adu, bias_adu, seed);
+  p.width_px = 256;
+  p.height_px = 192;
+  p.hot_pixel_count = 0;
+  return p;
+}
+
 // Flux (e-) that gives `snr` for a star at the frame centre (expected_snr solved for F).
 double flux_for_snr(const RenderParams& p, double snr, double rate_col, double rate_row) {
   SceneStar unit{0.5 * (p.width_px - 1.0), 0.5 * (p.height_px - 1.0), rate_col, rate_row, 1.0};
@@ -276,22 +286,21 @@ TEST(Centroid, NoiselessTrailedStarsHaveNoSystematicError) {
 }
 
 TEST(Centroid, ReportsCentredCoordinatesAndSnr) {
-  RenderParams p = sky_params(16, 2.0, 300.0, 5);
-  p.hot_pixel_count = 0;
+  const RenderParams p = small_params(16, 2.0, 300.0, 5);
   Scene scene;
   const double flux = flux_for_snr(p, 100.0, 0.0, 0.0);
-  ASSERT_TRUE(scene.add({400.3, 250.7, 0.0, 0.0, flux}));
+  ASSERT_TRUE(scene.add({100.3, 80.7, 0.0, 0.0, flux}));
   Frame f;
   render(p, scene, f);
   CentroidResult result;
   ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), result).ok());
   ASSERT_EQ(result.stars.size(), 1u);
   const Centroid& c = result.stars[0];
-  EXPECT_DOUBLE_EQ(c.x_px, c.col_px - 383.5);
-  EXPECT_DOUBLE_EQ(c.y_px, c.row_px - 287.5);
+  EXPECT_DOUBLE_EQ(c.x_px, c.col_px - 127.5);
+  EXPECT_DOUBLE_EQ(c.y_px, c.row_px - 95.5);
   // Position noise for SNR 100 is about 0.015 px per axis.
-  EXPECT_NEAR(c.col_px, 400.3, 0.06);
-  EXPECT_NEAR(c.row_px, 250.7, 0.06);
+  EXPECT_NEAR(c.col_px, 100.3, 0.06);
+  EXPECT_NEAR(c.row_px, 80.7, 0.06);
   // Flux in ADU (gain 2); the 7x7+ aperture misses < 1% of a sigma-1 PSF; noise ~1%.
   EXPECT_NEAR(c.flux_adu, flux / 2.0, 0.05 * flux / 2.0);
   // The reported SNR uses a box aperture, larger than the noise-equivalent area of the truth SNR:
@@ -304,14 +313,13 @@ TEST(Centroid, ReportsCentredCoordinatesAndSnr) {
 }
 
 TEST(Centroid, FlagsSaturatedBorderAndElongatedStars) {
-  RenderParams p = sky_params(16, 1.0, 100.0, 9);
-  p.hot_pixel_count = 0;
+  const RenderParams p = small_params(16, 1.0, 100.0, 9);
   Scene scene;
-  ASSERT_TRUE(scene.add({200.0, 200.0, 0.0, 0.0, 2.0e6}));     // saturated
-  ASSERT_TRUE(scene.add({1.2, 300.0, 0.0, 0.0, 60000.0}));     // on the left edge
-  ASSERT_TRUE(scene.add({500.0, 574.6, 0.0, 0.0, 60000.0}));   // on the bottom edge
-  ASSERT_TRUE(scene.add({400.0, 100.0, 9.0, 3.0, 150000.0}));  // 9.5 px trail
-  ASSERT_TRUE(scene.add({600.0, 400.0, 1.0, 1.0, 60000.0}));   // normal
+  ASSERT_TRUE(scene.add({60.0, 60.0, 0.0, 0.0, 2.0e6}));      // saturated
+  ASSERT_TRUE(scene.add({1.2, 100.0, 0.0, 0.0, 60000.0}));    // on the left edge
+  ASSERT_TRUE(scene.add({150.0, 190.6, 0.0, 0.0, 60000.0}));  // on the bottom edge
+  ASSERT_TRUE(scene.add({180.0, 40.0, 9.0, 3.0, 150000.0}));  // 9.5 px trail
+  ASSERT_TRUE(scene.add({200.0, 150.0, 1.0, 1.0, 60000.0}));  // normal
   Frame f;
   render(p, scene, f);
   CentroidResult result;
@@ -320,28 +328,27 @@ TEST(Centroid, FlagsSaturatedBorderAndElongatedStars) {
     const Centroid* c = nearest(result, col, row, 3.0);
     return c == nullptr ? -1 : c->flags;
   };
-  EXPECT_TRUE(flags_at(200.0, 200.0) & kFlagSaturated);
-  EXPECT_FALSE(flags_at(200.0, 200.0) & kFlagElongated);
-  EXPECT_TRUE(flags_at(1.2, 300.0) & kFlagBorder);
-  EXPECT_TRUE(flags_at(500.0, 574.6) & kFlagBorder);
-  EXPECT_TRUE(flags_at(400.0, 100.0) & kFlagElongated);
-  EXPECT_EQ(flags_at(600.0, 400.0), 0);
+  EXPECT_TRUE(flags_at(60.0, 60.0) & kFlagSaturated);
+  EXPECT_FALSE(flags_at(60.0, 60.0) & kFlagElongated);
+  EXPECT_TRUE(flags_at(1.2, 100.0) & kFlagBorder);
+  EXPECT_TRUE(flags_at(150.0, 190.6) & kFlagBorder);
+  EXPECT_TRUE(flags_at(180.0, 40.0) & kFlagElongated);
+  EXPECT_EQ(flags_at(200.0, 150.0), 0);
   // The saturated star is still the brightest and comes first.
   ASSERT_FALSE(result.stars.empty());
-  EXPECT_NEAR(result.stars[0].col_px, 200.0, 0.1);
+  EXPECT_NEAR(result.stars[0].col_px, 60.0, 0.1);
   // The trailed star's centroid is its mid-exposure position.
-  const Centroid* trailed = nearest(result, 400.0, 100.0, 3.0);
+  const Centroid* trailed = nearest(result, 180.0, 40.0, 3.0);
   ASSERT_NE(trailed, nullptr);
-  EXPECT_NEAR(trailed->col_px, 400.0, 0.05);
-  EXPECT_NEAR(trailed->row_px, 100.0, 0.05);
+  EXPECT_NEAR(trailed->col_px, 180.0, 0.05);
+  EXPECT_NEAR(trailed->row_px, 40.0, 0.05);
   EXPECT_GT(trailed->elongation, 2.0f);
 }
 
 TEST(Centroid, EightBitSaturationAtTheLargestCode) {
-  RenderParams p = sky_params(8, 8.0, 10.0, 3);
-  p.hot_pixel_count = 0;
+  const RenderParams p = small_params(8, 8.0, 10.0, 3);
   Scene scene;
-  ASSERT_TRUE(scene.add({300.0, 300.0, 0.0, 0.0, 60000.0}));
+  ASSERT_TRUE(scene.add({100.0, 100.0, 0.0, 0.0, 60000.0}));
   Frame f;
   render(p, scene, f);
   CentroidResult result;
@@ -353,11 +360,10 @@ TEST(Centroid, EightBitSaturationAtTheLargestCode) {
 }
 
 TEST(Centroid, HotPixelOnAStarIsLeftOutOfItsCentroid) {
-  RenderParams p = sky_params(16, 1.0, 100.0, 13);
-  p.hot_pixel_count = 0;
+  const RenderParams p = small_params(16, 1.0, 100.0, 13);
   Scene scene;
   const double flux = flux_for_snr(p, 100.0, 1.0, 0.5);
-  ASSERT_TRUE(scene.add({300.2, 300.4, 1.0, 0.5, flux}));
+  ASSERT_TRUE(scene.add({100.2, 100.4, 1.0, 0.5, flux}));
   Frame f;
   render(p, scene, f);
   CentroidResult clean;
@@ -372,7 +378,7 @@ TEST(Centroid, HotPixelOnAStarIsLeftOutOfItsCentroid) {
     v = static_cast<std::uint16_t>(v + 1500);
     std::memcpy(px, &v, 2);
   };
-  add_spike(302, 300);
+  add_spike(102, 100);
   CentroidResult spiked;
   ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), spiked).ok());
   ASSERT_EQ(spiked.stars.size(), 1u);
@@ -382,7 +388,7 @@ TEST(Centroid, HotPixelOnAStarIsLeftOutOfItsCentroid) {
   EXPECT_EQ(spiked.stars[0].flags, 0);
   // On the peak pixel the replacement (the neighbours' mean) is lower than the star's own peak,
   // which leaves about 0.03 px; left in, the two spikes pull it by 0.27 px.
-  add_spike(300, 300);
+  add_spike(100, 100);
   ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), spiked).ok());
   ASSERT_EQ(spiked.stars.size(), 1u);
   EXPECT_NEAR(spiked.stars[0].col_px, clean.stars[0].col_px, 0.05);
@@ -412,8 +418,9 @@ TEST(Centroid, KeepsTheBrightestUpToCapacity) {
 }
 
 TEST(Centroid, StrideAndPaddingGiveTheSameResult) {
-  RenderParams p = sky_params(16, 1.0, 100.0, 21);
-  const Scene scene = random_scene(p, 50, 10.0, 200.0, 1.0, 0.0, 99);
+  RenderParams p = small_params(16, 1.0, 100.0, 21);
+  p.hot_pixel_count = 10;
+  const Scene scene = random_scene(p, 30, 10.0, 200.0, 1.0, 0.0, 99);
   Frame tight;
   Frame padded;
   render(p, scene, tight);
@@ -431,8 +438,7 @@ TEST(Centroid, StrideAndPaddingGiveTheSameResult) {
 }
 
 TEST(Centroid, TwelveBitFramesInSixteenBitPixels) {
-  RenderParams p = sky_params(12, 4.0, 50.0, 31);
-  p.hot_pixel_count = 0;
+  const RenderParams p = small_params(12, 4.0, 50.0, 31);
   Scene scene;
   ASSERT_TRUE(scene.add({100.4, 120.6, 1.0, 0.5, 20000.0}));
   Frame f;
@@ -481,8 +487,7 @@ TEST(Centroid, RejectsFramesItCannotRead) {
 }
 
 TEST(Centroid, EmptyFrameGivesNoStars) {
-  RenderParams p = sky_params(16, 1.0, 100.0, 8);
-  p.hot_pixel_count = 0;
+  const RenderParams p = small_params(16, 1.0, 100.0, 8);
   Frame f;
   render(p, Scene{}, f);
   CentroidResult result;
