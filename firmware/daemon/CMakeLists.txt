@@ -2,6 +2,8 @@
 # hal backends its --camera, --serial and --flash arguments choose from.
 target_sources(zenith_firmware PRIVATE calibration_session.cpp daemon.cpp daemon_options.cpp
   sim_spec.cpp)
+# sim_spec.cpp reads the sim: start time with hal's ISO 8601 parser.
+target_link_libraries(zenith_firmware PUBLIC zenith_hal_frame_file)
 
 add_executable(zenithd main.cpp)
 target_link_libraries(zenithd PRIVATE zenith_core_flags zenith_common zenith_firmware

@@ -10,3 +10,22 @@ if(TARGET firmware_tests)
     add_dependencies(firmware_tests zenith_catalog_default)
   endif()
 endif()
+# Daemon tests: the in-process ones use the hal backends zenithd links; the process tests run
+# the zenithd binary (under the emulator in cross builds; its words joined by '|').
+if(TARGET firmware_tests AND TARGET zenithd)
+  target_link_libraries(firmware_tests PRIVATE zenith_hal_serial_termios zenith_hal_flash_file
+    zenith_hal_clock_monotonic)
+  string(REPLACE ";" "|" zenithd_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+  target_compile_definitions(firmware_tests PRIVATE ZENITHD_PATH="$<TARGET_FILE:zenithd>"
+    ZENITHD_EMULATOR="${zenithd_emulator}")
+  add_dependencies(firmware_tests zenithd)
+endif()
+# The heap check replaces the global allocation functions: its own binary.
+if(TARGET zenithd AND TARGET zenith_catalog_default)
+  zenith_add_test_binary(daemon_heap_tests SOURCES daemon_heap_check.cpp LIBS zenith_firmware
+    zenith_hal_serial_termios zenith_hal_flash_file zenith_hal_clock_monotonic)
+  target_link_options(daemon_heap_tests PRIVATE
+    -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc)
+  target_compile_definitions(daemon_heap_tests PRIVATE ZENITH_CATALOG_FILE="${zenith_catalog_file}")
+  add_dependencies(daemon_heap_tests zenith_catalog_default)
+endif()
