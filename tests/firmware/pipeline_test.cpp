@@ -70,6 +70,12 @@ hal::sim::RenderParams render_params(std::uint64_t seed) {
 }
 
 class PipelineTest : public ::testing::Test {
+ public:
+  struct FrameRecord {
+    FrameStars stars;
+    std::vector<SkyStarImage> truth;
+  };
+
  protected:
   void SetUp() override {
     image_ = read_catalog();
@@ -80,12 +86,10 @@ class PipelineTest : public ::testing::Test {
   }
 
   // Runs `frames` simulated frames `interval_s` apart through the pipeline.
-  struct FrameRecord {
-    FrameStars stars;
-    std::vector<SkyStarImage> truth;
-  };
+  // `processing_weather` (default: the simulated one) is what the pipeline is told.
   std::vector<FrameRecord> run(const SkyFrameSpec& spec, int frames, double interval_s,
-                               std::uint64_t seed, std::int64_t offset_s = 0) {
+                               std::uint64_t seed, std::int64_t offset_s = 0,
+                               const catalog::Weather* processing_weather = nullptr) {
     auto provider = std::make_unique<SkySceneProvider>(catalog_, spec);
     hal::sim::SimCameraConfig config;
     config.render = render_params(seed);
@@ -102,6 +106,7 @@ class PipelineTest : public ::testing::Test {
       FrameContext context;
       context.conditions = spec.conditions;
       context.conditions.utc = utc_from_unix_ns(frame.utc_mid_unix_ns);
+      if (processing_weather != nullptr) context.conditions.weather = *processing_weather;
       context.r_base_from_ned = spec.r_base_from_ned;
       FrameRecord record;
       const auto processed = pipeline->process(frame, context, record.stars);
@@ -119,7 +124,9 @@ class PipelineTest : public ::testing::Test {
   std::int64_t start_unix_ns_ = 0;
 };
 
-// Every matched star is the catalog star the simulator put there (same id within 0.5 px).
+// Every matched star is the catalog star the simulator put there: its truth position is within
+// 2 px of the centroid (faint or blended stars scatter by some tenths of a pixel; a wrong
+// identification would be off by the distance to another star, tens of pixels at V <= 10.5).
 void expect_correct_identification(const std::vector<SkyStarImage>& truth,
                                    const FrameStars& stars) {
   ASSERT_GE(stars.stars.size(), 10u);
@@ -127,7 +134,7 @@ void expect_correct_identification(const std::vector<SkyStarImage>& truth,
     bool found = false;
     for (const SkyStarImage& t : truth) {
       if (t.catalog_id == m.catalog_id) {
-        EXPECT_LT((t.centred_px - m.measured_px).norm(), 0.5) << "star " << m.catalog_id;
+        EXPECT_LT((t.centred_px - m.measured_px).norm(), 2.0) << "star " << m.catalog_id;
         found = true;
       }
     }
@@ -154,29 +161,52 @@ double mapping_error_rms_px(const calib::ModelParams& params, const TruthCamera&
   return std::sqrt(sum2 / n);
 }
 
-TEST_F(PipelineTest, CalibratesFromFourZenithFramesAndGivesTheTiltedBaseAttitude) {
-  const SkyFrameSpec spec = seed_spec();
-  const auto frames = run(spec, 4, 300.0, 11);
+struct Observations {
   std::vector<calib::StarObservation> stars;
-  std::vector<calib::FrameObservation> frame_obs;
+  std::vector<calib::FrameObservation> frames;
+};
+
+Observations observations_of(const SkyFrameSpec& spec,
+                             const std::vector<PipelineTest::FrameRecord>& frames) {
+  Observations obs;
   for (std::size_t f = 0; f < frames.size(); ++f) {
     expect_correct_identification(frames[f].truth, frames[f].stars);
     calib::FrameObservation fo;
     fo.r_base_from_ned = spec.r_base_from_ned;
     fo.r_eq_from_ned = frames[f].stars.r_eq_from_ned;
-    frame_obs.push_back(fo);
+    obs.frames.push_back(fo);
     for (const MatchedStar& m : frames[f].stars.stars) {
       calib::StarObservation s;
       s.frame_index = static_cast<std::uint32_t>(f);
       s.star_id = m.catalog_id;
       s.measured_px = m.measured_px;
       s.dir_ned = m.dir_ned;
-      stars.push_back(s);
+      obs.stars.push_back(s);
     }
   }
+  return obs;
+}
+
+TEST_F(PipelineTest, CalibratesFromFourZenithFramesAndGivesTheTiltedBaseAttitude) {
+  const SkyFrameSpec spec = seed_spec();
+  const auto frames = run(spec, 4, 300.0, 11);
+  const Observations obs = observations_of(spec, frames);
+  const auto& stars = obs.stars;
+  const auto& frame_obs = obs.frames;
   auto workspace = std::make_unique<calib::CalibrationWorkspace>();
   auto solution = std::make_unique<calib::CalibrationSolution>();
   calib::SolveOptions options;
+
+  // One frame alone (the seed's method) against the four together.
+  std::vector<calib::StarObservation> first_frame;
+  for (const auto& s : stars) {
+    if (s.frame_index == 0) first_frame.push_back(s);
+  }
+  ASSERT_TRUE(calib::solve_calibration(first_frame, std::span(frame_obs).first(1), options,
+                                       *workspace, *solution)
+                  .ok());
+  const double one_frame_rms = mapping_error_rms_px(solution->params, spec.camera, options.optics);
+
   const auto solved = calib::solve_calibration(stars, frame_obs, options, *workspace, *solution);
   ASSERT_TRUE(solved.ok()) << calib::to_string(solved.error());
   EXPECT_TRUE(solution->quality.valid()) << solution->quality.invalid_reasons;
@@ -184,6 +214,9 @@ TEST_F(PipelineTest, CalibratesFromFourZenithFramesAndGivesTheTiltedBaseAttitude
   // Centroid noise of these stars is a few hundredths of a pixel; with ~100 stars the mapping
   // is good to a few hundredths over the whole frame.
   EXPECT_LT(mapping_rms, 0.1) << "stars used " << solution->quality.stars_used;
+  std::printf("mapping error over the frame: 1 frame %.4f px (%zu stars), 4 frames %.4f px (%zu)\n",
+              one_frame_rms, first_frame.size(), mapping_rms, stars.size());
+  EXPECT_GT(one_frame_rms / mapping_rms, 2.0);
   const calib::CalibrationParams params =
       calib::CalibrationParams::from_solution(*solution, options.optics);
 
@@ -209,6 +242,32 @@ TEST_F(PipelineTest, CalibratesFromFourZenithFramesAndGivesTheTiltedBaseAttitude
                 dh / kArcsec, dp / kArcsec, dr / kArcsec, att->sigma_hpr_rad(0) / kArcsec,
                 att->sigma_hpr_rad(1) / kArcsec, att->sigma_hpr_rad(2) / kArcsec);
   }
+}
+
+// Refraction at the zenith is about 1" per degree of zenith distance: across the field it acts
+// as a scale change of about 3e-4, 0.1 px at the frame's edge. Calibrating against observed
+// places that include the given pressure and temperature recovers the truth camera; telling
+// the pipeline "no refraction" for the same frames leaves that scale error in the mapping.
+TEST_F(PipelineTest, CalibrationAccountsForTheGivenWeather) {
+  const SkyFrameSpec spec = seed_spec();  // simulated with 1013 hPa, 5 C
+  catalog::Weather no_refraction = spec.conditions.weather;
+  no_refraction.pressure_hpa = 0.0;
+  calib::SolveOptions options;
+  auto workspace = std::make_unique<calib::CalibrationWorkspace>();
+  auto solution = std::make_unique<calib::CalibrationSolution>();
+
+  const Observations with = observations_of(spec, run(spec, 4, 300.0, 31));
+  ASSERT_TRUE(
+      calib::solve_calibration(with.stars, with.frames, options, *workspace, *solution).ok());
+  const double with_rms = mapping_error_rms_px(solution->params, spec.camera, options.optics);
+  const Observations without = observations_of(spec, run(spec, 4, 300.0, 31, 0, &no_refraction));
+  ASSERT_TRUE(
+      calib::solve_calibration(without.stars, without.frames, options, *workspace, *solution).ok());
+  const double without_rms = mapping_error_rms_px(solution->params, spec.camera, options.optics);
+  std::printf("mapping error: weather given %.4f px, refraction ignored %.4f px\n", with_rms,
+              without_rms);
+  EXPECT_LT(with_rms, 0.03);
+  EXPECT_GT(without_rms, 2.0 * with_rms);
 }
 
 }  // namespace
