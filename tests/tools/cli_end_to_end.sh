@@ -20,14 +20,16 @@ done
 "$zenith" calibrate "$work/zenith0.fits" "${weather[@]}" --json -o "$work/one.zcal" > "$work/one.json"
 "$zenith" calibrate "$work"/zenith{0,1,2,3}.fits "${weather[@]}" --json -o "$work/four.zcal" > "$work/four.json"
 
-# Later frames from a tilted base (heading 37, pitch 2, roll -1.5 deg), 1 s apart.
-for i in 0 1 2 3 4; do
-  "$zenith" simulate -o "$work/tilted$i.fits" --utc "2011-12-14T12:30:0$i.000Z" "${site[@]}" \
-    "${weather[@]}" --camera "$data/truth_camera.json" --seed $((i + 100)) \
+# 20 later frames from a tilted base (heading 37, pitch 2, roll -1.5 deg), 1 s apart.
+tilted=()
+for i in $(seq 0 19); do
+  "$zenith" simulate -o "$work/tilted$i.fits" --utc "$(printf '2011-12-14T12:30:%02d.000Z' "$i")" \
+    "${site[@]}" "${weather[@]}" --camera "$data/truth_camera.json" --seed $((i + 100)) \
     --base-attitude 37,2,-1.5
+  tilted+=("$work/tilted$i.fits")
 done
-"$zenith" attitude "$work"/tilted{0,1,2,3,4}.fits "${weather[@]}" --calib "$work/four.zcal" \
-  --prior-radius 4 --json > "$work/attitude.json"
+"$zenith" attitude "${tilted[@]}" "${weather[@]}" --calib "$work/four.zcal" --prior-radius 4 \
+  --json > "$work/attitude.json"
 
 python3 - "$work" <<'PY'
 import json, math, sys
@@ -50,7 +52,7 @@ print(f"calibration: 1 frame {one['stars_used']} stars, rms {one['residual_rms_p
       f"4 frames {four['stars_used']} stars, rms {four['residual_rms_px']}")
 
 att = json.load(open(f"{work}/attitude.json"))
-assert len(att) == 5
+assert len(att) == 20
 arcsec = 1 / 3600
 def wrap(d): return (d + 180) % 360 - 180
 errs = []
