@@ -3,7 +3,7 @@
 // and a second process on later frames of a tilted base outputs $PZEN,ATT with the stored
 // calibration applied, matching the simulator's truth. A self-calibration on a tilted carrier
 // with INS attitude input gives the same mapping; malformed input changes nothing; SIGTERM stops
-// the loop cleanly.
+// the loop cleanly. Recorded frames replay with their own times.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -14,12 +14,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "firmware/daemon/sim_spec.h"
+#include "firmware/sim/sky_scene_provider.h"
+#include "hal/camera/sim/sim_camera.h"
+#include "hal/frame_file/frame_file.h"
 #include "tests/firmware/daemon_test_support.h"
 
 namespace zenith::firmware::daemon::test {
@@ -188,6 +193,55 @@ TEST_F(FactoryCalibrated, LaterProcessAppliesTheStoredCalibrationToATiltedBase) 
                 a[2].c_str(), dh, dp, dr, a[6].c_str(), a[7].c_str(), a[8].c_str());
     // 3 sigma of the pipeline issue's 1" (pitch, roll) and 15" (heading); the output's 4
     // decimals of a degree add 0.2" of rounding.
+    EXPECT_LT(std::abs(dp), 3.5);
+    EXPECT_LT(std::abs(dr), 3.5);
+    EXPECT_LT(std::abs(dh), 45.0);
+  }
+}
+
+// Recorded frames (rendered here by the same simulator and written as FITS) replay with their
+// own DATE-AVG times; the stored calibration is applied to them as to live frames.
+TEST_F(FactoryCalibrated, ReplayedFramesUseTheirOwnTimesAndTheStoredCalibration) {
+  ASSERT_EQ(calibration_.exit_code, 0);
+  const auto stored = stored_calibration(flash_);
+  ASSERT_TRUE(stored.has_value());
+  std::ifstream in(ZENITH_CATALOG_FILE, std::ios::binary);
+  const std::vector<char> image((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
+  const auto catalog =
+      catalog::CatalogView::open({reinterpret_cast<const std::byte*>(image.data()), image.size()});
+  ASSERT_TRUE(catalog.ok());
+  SimSpec spec;
+  std::string_view bad;
+  const std::string options =
+      sim_camera("2011-12-14T12:33:39.343Z", 2, 10.0, 41, "heading=250,pitch=-1.2,roll=0.8");
+  ASSERT_TRUE(parse_sim_spec(options.substr(4), spec, bad).ok()) << bad;
+  auto scene = std::make_unique<SkySceneProvider>(*catalog, spec.sky);
+  hal::sim::SimCamera camera(spec.camera, *scene);
+  ASSERT_EQ(camera.start(), hal::HalError::kNone);
+  const std::filesystem::path frames = dir_ / "replay";
+  std::filesystem::create_directories(frames);
+  for (int i = 0; i < 2; ++i) {
+    hal::FrameView frame;
+    ASSERT_EQ(camera.next_frame(frame, 0), hal::HalError::kNone);
+    const std::string file = (frames / ("frame" + std::to_string(i) + ".fits")).string();
+    ASSERT_EQ(hal::write_fits(file.c_str(), frame), hal::HalError::kNone);
+  }
+  const std::string input = site_commands() + pashr(kSeedSecondsOfDay + 2400.0, 250.3, -1.0, 0.7);
+  const ProcessResult r = run(daemon_args("replay:" + frames.string(), flash_), input, "replay");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto att = lines_with(r.out, "$PZEN,ATT");
+  ASSERT_EQ(att.size(), 2u) << r.out << r.err;
+  EXPECT_EQ(att[0][2], "123339.343");
+  EXPECT_EQ(att[1][2], "123349.343");
+  for (const auto& a : att) {
+    ASSERT_EQ(a.size(), 12u);
+    EXPECT_EQ(a[11], "0");
+    const double dh = std::remainder(std::stod(a[3]) - 250.0, 360.0) * kArcsecPerDeg;
+    const double dp = (std::stod(a[4]) + 1.2) * kArcsecPerDeg;
+    const double dr = (std::stod(a[5]) - 0.8) * kArcsecPerDeg;
+    std::printf("replay ATT %s: error heading %.2f\" pitch %.2f\" roll %.2f\"\n", a[2].c_str(), dh,
+                dp, dr);
     EXPECT_LT(std::abs(dp), 3.5);
     EXPECT_LT(std::abs(dr), 3.5);
     EXPECT_LT(std::abs(dh), 45.0);
