@@ -9,7 +9,7 @@ cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_COMPILER=clang++ -DZENITH_BUILD_FUZZERS=ON \
   -DZENITH_BUILD_TOOLS=OFF -DZENITH_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build build/fuzz --target zenith_fuzzers -j2
-for fuzzer in nmea_fuzzer command_fuzzer; do
+for fuzzer in nmea_fuzzer command_fuzzer store_fuzzer; do
   echo "== $fuzzer (${seconds} s)"
   work=build/fuzz/corpus/$fuzzer
   mkdir -p "$work"
