@@ -1,0 +1,162 @@
+// `zenith catalog build|info|cone`, run as a program: JSON output with the promised fields,
+// values that agree with the library, and clear failures on bad arguments or a bad file.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <string>
+
+#include "catalog/astrometry.h"
+
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string output;
+};
+
+// Runs `zenith <args>` through the shell and captures stdout (and stderr when merged by args).
+CliRun zenith(const std::string& args) {
+  CliRun run;
+  const std::string command = std::string(ZENITH_CLI) + " " + args;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  EXPECT_NE(pipe, nullptr);
+  if (pipe == nullptr) return run;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    run.output.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+std::filesystem::path temp_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("zenith_cli_" + std::to_string(::getpid()) + "_" + name);
+}
+
+TEST(CatalogCommand, InfoDescribesTheDefaultCatalog) {
+  const CliRun run = zenith("catalog info --json");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto info = nlohmann::json::parse(run.output);
+  EXPECT_EQ(info["version"], 1);
+  EXPECT_EQ(info["mag_limit"], 10.5);
+  EXPECT_EQ(info["epoch_jyear"], 2000.0);
+  EXPECT_GT(info["stars"].get<int>(), 580000);
+  EXPECT_LE(info["bytes_per_star"].get<double>(), 12.0);
+  EXPECT_TRUE(std::filesystem::exists(info["path"].get<std::string>()));
+}
+
+TEST(CatalogCommand, ConeListsStarsWithObservedAndApparentPlaces) {
+  const std::string where = "--ra 101.287155 --dec -16.716116 --radius 0.5";
+  const std::string when =
+      " --utc 2011-12-14T16:00:00Z --lat 38.5222 --lon 121.3944 --height 50 --pressure 1013"
+      " --temperature 5";
+  const CliRun run = zenith("catalog cone " + where + when);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto stars = nlohmann::json::parse(run.output);
+  ASSERT_TRUE(stars.is_array());
+  ASSERT_GT(stars.size(), 5u);
+  const auto& sirius = stars[0];  // brightest first
+  EXPECT_EQ(sirius["hip"], 32349);
+  EXPECT_NEAR(sirius["vmag"].get<double>(), -1.45, 0.03);
+  EXPECT_NEAR(sirius["ra_deg"].get<double>(), 101.287155, 1e-6);
+  EXPECT_NEAR(sirius["dec_deg"].get<double>(), -16.716116, 1e-6);
+  for (std::size_t i = 1; i < stars.size(); ++i) {
+    EXPECT_LE(stars[i - 1]["vmag"].get<double>(), stars[i]["vmag"].get<double>());
+    for (const char* key :
+         {"id", "vmag", "ra_deg", "dec_deg", "az_deg", "el_deg", "ra_app_deg", "dec_app_deg"}) {
+      EXPECT_TRUE(stars[i].contains(key)) << key;
+    }
+  }
+
+  // The same place from the library.
+  using namespace zenith::catalog;
+  ObservingConditions c;
+  c.utc = *parse_utc_iso8601("2011-12-14T16:00:00Z");
+  c.site = {38.5222 * kRadPerDeg, 121.3944 * kRadPerDeg, 50.0};
+  c.weather.pressure_hpa = 1013.0;
+  c.weather.temperature_c = 5.0;
+  ObservedPlaceContext context;
+  ASSERT_TRUE(context.init(c).ok());
+  CatalogStar star;
+  star.ra_rad = sirius["ra_deg"].get<double>() * kRadPerDeg;
+  star.dec_rad = sirius["dec_deg"].get<double>() * kRadPerDeg;
+  star.has_proper_motion = true;
+  star.pm_ra_cosdec_mas_per_yr = sirius["pm_ra_cosdec_mas_yr"].get<double>();
+  star.pm_dec_mas_per_yr = sirius["pm_dec_mas_yr"].get<double>();
+  star.parallax_mas = sirius["parallax_mas"].get<double>();
+  auto observed = context.observed(star);
+  auto apparent = context.apparent(star);
+  ASSERT_TRUE(observed.ok() && apparent.ok());
+  EXPECT_GT(observed->elevation_rad, 0.0);
+  EXPECT_NEAR(sirius["el_deg"].get<double>(), observed->elevation_rad / kRadPerDeg, 1e-9);
+  EXPECT_NEAR(sirius["az_deg"].get<double>(), observed->azimuth_rad / kRadPerDeg, 1e-9);
+  EXPECT_NEAR(sirius["ra_app_deg"].get<double>(), apparent->ra_rad / kRadPerDeg, 1e-9);
+  EXPECT_NEAR(sirius["dec_app_deg"].get<double>(), apparent->dec_rad / kRadPerDeg, 1e-9);
+
+  const CliRun plain = zenith("catalog cone " + where);
+  ASSERT_EQ(plain.exit_code, 0);
+  const auto plain_stars = nlohmann::json::parse(plain.output);
+  ASSERT_EQ(plain_stars.size(), stars.size());
+  EXPECT_FALSE(plain_stars[0].contains("az_deg"));
+
+  const CliRun limited = zenith("catalog cone " + where + " --max 3 2>/dev/null");
+  ASSERT_EQ(limited.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(limited.output).size(), 3u);
+}
+
+TEST(CatalogCommand, BuildWritesACatalogThatInfoReads) {
+  const auto file = temp_path("bright.zcat");
+  const CliRun build = zenith("catalog build --mag-limit 4.0 --json -o " + file.string());
+  ASSERT_EQ(build.exit_code, 0) << build.output;
+  const auto report = nlohmann::json::parse(build.output);
+  EXPECT_EQ(report["files"].size(), 4u);
+  EXPECT_EQ(report["files"][0]["stars"], 4979);
+  const CliRun info = zenith("catalog info --json --catalog " + file.string());
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  const auto described = nlohmann::json::parse(info.output);
+  EXPECT_EQ(described["stars"], report["stars"]);
+  EXPECT_EQ(described["mag_limit"], 4.0);
+  EXPECT_EQ(described["size_bytes"], std::filesystem::file_size(file));
+  EXPECT_GT(described["stars"].get<int>(), 400);
+  EXPECT_LT(described["stars"].get<int>(), 1000);
+  std::filesystem::remove(file);
+}
+
+TEST(CatalogCommand, BadArgumentsAndBadFilesFailClearly) {
+  EXPECT_NE(zenith("catalog cone --dec 10 --radius 1 2>&1").exit_code, 0);  // no --ra
+  const CliRun bad_time =
+      zenith("catalog cone --ra 10 --dec 10 --radius 1 --utc 2011-12-14 --lat 1 --lon 2 2>&1");
+  EXPECT_EQ(bad_time.exit_code, 1);
+  EXPECT_NE(bad_time.output.find("ISO 8601"), std::string::npos) << bad_time.output;
+  const CliRun half_site = zenith("catalog cone --ra 10 --dec 10 --radius 1 --lat 1 2>&1");
+  EXPECT_EQ(half_site.exit_code, 1);
+  EXPECT_NE(half_site.output.find("--utc"), std::string::npos) << half_site.output;
+  const CliRun bad_lat = zenith(
+      "catalog cone --ra 10 --dec 10 --radius 1 --utc 2011-12-14T00:00:00Z --lat 95 --lon 2 2>&1");
+  EXPECT_EQ(bad_lat.exit_code, 1);
+  EXPECT_NE(bad_lat.output.find("latitude"), std::string::npos) << bad_lat.output;
+
+  const auto file = temp_path("corrupt.zcat");
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << "ZCAT but not really a catalog, long enough to pass the size check of the header";
+  }
+  const CliRun corrupt = zenith("catalog info --catalog " + file.string() + " 2>&1");
+  EXPECT_EQ(corrupt.exit_code, 1);
+  EXPECT_NE(corrupt.output.find("magic"), std::string::npos) << corrupt.output;
+  std::filesystem::remove(file);
+  const CliRun missing = zenith("catalog info --catalog /nonexistent/x.zcat 2>&1");
+  EXPECT_EQ(missing.exit_code, 1);
+}
+
+}  // namespace
