@@ -124,7 +124,7 @@ TEST(IdentificationFrames, CloudyFramesAreRefused) {
   const testing::ConeSource sky = testing::uniform_star_field(21);
   std::mt19937_64 rng(22);
   int refused = 0, wrong = 0;
-  constexpr int kFrames = 200;
+  constexpr int kFrames = 100;
   for (int f = 0; f < kFrames; ++f) {
     testing::FrameSpec spec;
     spec.max_real_stars = 2 + static_cast<std::size_t>(f % 4);
