@@ -104,8 +104,9 @@ struct CentroidResult {
   float median_noise_adu = 0.0f;  // per-pixel sigma, median over tiles
 };
 
-// All working memory of find_centroids (about 0.8 MB, see sizeof). Allocate it once (static or at
-// start-up); its contents between calls are irrelevant.
+// All working memory of find_centroids: 950 288 bytes (0.91 MiB) on x86-64 and aarch64, mostly
+// the run and blob tables. Allocate it once (static or at start-up); its contents between calls
+// are irrelevant. A CentroidResult is 14 376 bytes.
 struct CentroidWorkspace {
   struct Run {
     std::uint16_t row = 0;
