@@ -219,6 +219,14 @@ CommandId identify_command(const Sentence& sentence) {
   return CommandId::kUnknown;
 }
 
+bool is_device_output(const Sentence& sentence) {
+  if (sentence.type != SentenceType::kPzen || sentence.fields.empty()) return false;
+  const std::string_view first = sentence.fields[0];
+  if (first == "ACK" || first == "NAK" || first == "ATT") return true;
+  return first == "CAL" && sentence.fields.size() > 1 &&
+         (sentence.fields[1] == "DONE" || sentence.fields[1] == "PARAM");
+}
+
 Result<Command, NakCode> parse_command(const Sentence& sentence) {
   Command command;
   command.id = identify_command(sentence);

@@ -139,6 +139,11 @@ struct Command {
 // sentences too, so that a NAK can name the command.
 CommandId identify_command(const Sentence& sentence);
 
+// True for $PZEN sentences that the device itself sends (ACK, NAK, ATT, CAL,DONE, CAL,PARAM).
+// Received, they are ignored and never answered, so that an echoing line cannot start a NAK
+// loop.
+bool is_device_output(const Sentence& sentence);
+
 // Parses a $PZEN command with its arguments. Returns the NAK code on any error.
 Result<Command, NakCode> parse_command(const Sentence& sentence);
 

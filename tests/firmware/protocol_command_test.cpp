@@ -180,6 +180,23 @@ TEST(CommandTest, IdentifiesTheCommandOfAMalformedSentence) {
   EXPECT_STREQ(command_name(CommandId::kUnknown), "UNKNOWN");
 }
 
+TEST(CommandTest, RecognisesTheDevicesOwnOutput) {
+  for (const char* body : {"PZEN,ACK,UNLOCK,600", "PZEN,NAK,UNKNOWN,1,unknown command",
+                           "PZEN,ATT,115339.343,,,,,,,1,3,2", "PZEN,CAL,DONE,1,187,1.23,0.99",
+                           "PZEN,CAL,PARAM,7,3,-1.25e-05"}) {
+    const std::string text = with_checksum(body);
+    const auto sentence = parse_sentence(text);
+    ASSERT_TRUE(sentence.ok());
+    EXPECT_TRUE(is_device_output(*sentence)) << body;
+  }
+  for (const char* body : {"PZEN,CAL,GET", "PZEN,CAL", "PZEN", "GPZDA,ACK"}) {
+    const std::string text = with_checksum(body);
+    const auto sentence = parse_sentence(text);
+    ASSERT_TRUE(sentence.ok());
+    EXPECT_FALSE(is_device_output(*sentence)) << body;
+  }
+}
+
 TEST(CommandTest, SettingCommandsAreTheSetsAndGets) {
   EXPECT_TRUE(is_setting_command(CommandId::kSetRate));
   EXPECT_TRUE(is_setting_command(CommandId::kGetOutput));

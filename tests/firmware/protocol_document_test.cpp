@@ -43,13 +43,6 @@ std::vector<std::string> example_lines(const std::string& document) {
   return lines;
 }
 
-bool is_response(const Sentence& s) {
-  if (s.fields.empty()) return false;
-  const std::string_view first = s.fields[0];
-  if (first == "ACK" || first == "NAK" || first == "ATT") return true;
-  return first == "CAL" && s.fields.size() > 1 && (s.fields[1] == "DONE" || s.fields[1] == "PARAM");
-}
-
 TEST(ProtocolDocumentTest, EveryExampleIsAcceptedByItsParser) {
   const auto lines = example_lines(read_document());
   ASSERT_GE(lines.size(), 40u);
@@ -74,7 +67,7 @@ TEST(ProtocolDocumentTest, EveryExampleIsAcceptedByItsParser) {
         accepted = parse_prdid(*sentence).ok();
         break;
       case SentenceType::kPzen:
-        accepted = is_response(*sentence) || parse_command(*sentence).ok();
+        accepted = is_device_output(*sentence) || parse_command(*sentence).ok();
         break;
       case SentenceType::kUnknown:
         accepted = sentence->address == "HEHDT" || sentence->address == "HETHS";
