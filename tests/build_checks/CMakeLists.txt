@@ -15,3 +15,11 @@ add_test(NAME build_check.core_has_no_exceptions
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_no_exceptions.sh ${CMAKE_NM} ${zenith_core_archives})
 add_test(NAME build_check.module_dependencies
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.sh ${PROJECT_SOURCE_DIR})
+if(ZENITH_BUILD_TOOLS)
+  set(zenith_installed bin/zenith share/zenith/stars.zcat)
+  if(TARGET zenithd)
+    list(APPEND zenith_installed bin/zenithd)
+  endif()
+  add_test(NAME build_check.install_layout
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_install.sh ${CMAKE_BINARY_DIR} ${zenith_installed})
+endif()
