@@ -58,11 +58,6 @@ HalError PosixFile::size_bytes(std::size_t& size) const {
   return HalError::kNone;
 }
 
-HalError PosixFile::resize(std::size_t size) const {
-  return ::ftruncate(fd_, static_cast<off_t>(size)) == 0 ? HalError::kNone
-                                                         : hal_error_from_errno(errno);
-}
-
 HalError PosixFile::close() {
   if (fd_ < 0) return HalError::kNone;
   const int result = ::close(fd_);

@@ -29,13 +29,10 @@ class PosixFile {
   HalError write_at(std::size_t offset, std::span<const std::byte> data) const;
   // Size of the file in bytes, through fstat.
   HalError size_bytes(std::size_t& size) const;
-  // Sets the file size (ftruncate).
-  HalError resize(std::size_t size) const;
   // Closes the descriptor (safe to call twice); reports the close error.
   HalError close();
 
   bool is_open() const { return fd_ >= 0; }
-  int fd() const { return fd_; }
 
  private:
   HalError open_with(const char* path, int flags);
