@@ -221,12 +221,25 @@ Result<CatalogStar, CatalogError> CatalogView::star(std::uint32_t id) const {
 
 namespace {
 
-// Heap order for the cone search: the faintest (then highest id) star on top.
+// Brightest first, ties by id (as a heap: the faintest, then highest id, on top).
 struct BrighterFirst {
   bool operator()(const CatalogStar& a, const CatalogStar& b) const {
     return a.vmag != b.vmag ? a.vmag < b.vmag : a.id < b.id;
   }
 };
+
+// sin and cos by their Taylor series to the x^9 / x^8 term: within 3e-15 of std::sin, cos for
+// |x| <= 0.1, and several times faster.
+double sin_small(double x) {
+  const double x2 = x * x;
+  return x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42 * (1 - x2 / 72))));
+}
+double cos_small(double x) {
+  const double x2 = x * x;
+  return 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56)));
+}
+// Cones this small (and not too close to a pole) take the series path of the exact test.
+constexpr double kSmallAngleRad = 0.1;
 
 // Angle in radians to angle units, rounded down.
 std::int64_t to_units(double angle_rad) {
@@ -269,20 +282,34 @@ Result<ConeSearchResult, CatalogError> CatalogView::cone_search(const Eigen::Vec
   }
   const bool all_ra = ra_half_units >= (std::int64_t{1} << 31);
   const auto ra0_units = static_cast<std::uint32_t>(to_units(ra0) & 0xFFFFFFFF);
+  // RA offsets are taken from the integer difference (wrapped) and this remainder.
+  const double ra0_wrapped = ra0 < 0.0 ? ra0 + 2 * std::numbers::pi : ra0;
+  const double ra0_rest = ra0_wrapped - ra0_units * fmt::kRadPerUnit;
+  const bool small = !all_ra && radius_rad <= kSmallAngleRad &&
+                     ra_half_units * fmt::kRadPerUnit <= 2 * kSmallAngleRad;
+  const double sin_dec0 = std::sin(dec0);
 
+  // Matches are appended while `out` has room (the usual case) and sorted once at the end;
+  // only when it is full does it become a heap that keeps the brightest.
   const std::size_t capacity = out.size();
-  std::size_t heap_size = 0;
+  std::size_t kept = 0;
+  bool heap_mode = false;
   auto offer = [&](std::uint32_t id, std::uint32_t cell, double vmag) {
     ++result.matched;
-    if (capacity == 0) return;
-    if (heap_size == capacity) {
-      const CatalogStar& worst = out[0];
-      if (vmag > worst.vmag || (vmag == worst.vmag && id > worst.id)) return;
-      std::pop_heap(out.begin(), out.begin() + heap_size, BrighterFirst{});
-      --heap_size;
+    if (kept < capacity) {
+      out[kept++] = decode(id, cell);
+      return;
     }
-    out[heap_size++] = decode(id, cell);
-    std::push_heap(out.begin(), out.begin() + heap_size, BrighterFirst{});
+    if (capacity == 0) return;
+    if (!heap_mode) {
+      std::make_heap(out.begin(), out.end(), BrighterFirst{});
+      heap_mode = true;
+    }
+    const CatalogStar& worst = out[0];
+    if (vmag > worst.vmag || (vmag == worst.vmag && id > worst.id)) return;
+    std::pop_heap(out.begin(), out.end(), BrighterFirst{});
+    out[capacity - 1] = decode(id, cell);
+    std::push_heap(out.begin(), out.end(), BrighterFirst{});
   };
 
   const std::uint32_t band_lo = fmt::band_of(static_cast<std::int32_t>(dec_lo), info_.band_count);
@@ -315,19 +342,34 @@ Result<ConeSearchResult, CatalogError> CatalogView::cone_search(const Eigen::Vec
           const auto d_ra = static_cast<std::int32_t>(ra_units - ra0_units);
           if (std::abs(std::int64_t{d_ra}) > ra_half_units) continue;
         }
-        const double dec = dec_units * fmt::kRadPerUnit;
-        const double sin_half_d_dec = std::sin((dec - dec0) / 2);
-        const double sin_half_d_ra = std::sin((ra_units * fmt::kRadPerUnit - ra0) / 2);
-        const double hav = sin_half_d_dec * sin_half_d_dec +
-                           std::cos(dec) * cos_dec0 * sin_half_d_ra * sin_half_d_ra;
+        const double d_dec = dec_units * fmt::kRadPerUnit - dec0;
+        const double d_ra =
+            static_cast<std::int32_t>(ra_units - ra0_units) * fmt::kRadPerUnit - ra0_rest;
+        double hav = 0.0;
+        if (small) {
+          const double sin_half_d_dec = sin_small(d_dec / 2);
+          const double sin_half_d_ra = sin_small(d_ra / 2);
+          const double cos_dec = cos_dec0 * cos_small(d_dec) - sin_dec0 * sin_small(d_dec);
+          hav =
+              sin_half_d_dec * sin_half_d_dec + cos_dec * cos_dec0 * sin_half_d_ra * sin_half_d_ra;
+        } else {
+          const double sin_half_d_dec = std::sin(d_dec / 2);
+          const double sin_half_d_ra = std::sin(d_ra / 2);
+          hav = sin_half_d_dec * sin_half_d_dec +
+                std::cos(dec0 + d_dec) * cos_dec0 * sin_half_d_ra * sin_half_d_ra;
+        }
         if (hav > hav_radius) continue;
         offer(id, cell, fmt::kVmagOffset + std::to_integer<int>(rec[8]) * fmt::kVmagStep);
       }
     }
     band_first_cell += cells;
   }
-  std::sort_heap(out.begin(), out.begin() + heap_size, BrighterFirst{});
-  result.count = heap_size;
+  if (heap_mode) {
+    std::sort_heap(out.begin(), out.end(), BrighterFirst{});
+  } else {
+    std::sort(out.begin(), out.begin() + kept, BrighterFirst{});
+  }
+  result.count = kept;
   return result;
 }
 
