@@ -251,6 +251,26 @@ TEST_F(StoreTest, MaintenanceKeySurvivesRebootAndChecksTheCode) {
   EXPECT_FALSE(protocol::maintenance_code_matches(*key, "open-sesamE"));
 }
 
+// A backend without write protection (kUnsupported) still stores and loads calibrations.
+class UnlockableFlash : public PowerCutFlash {
+ public:
+  using PowerCutFlash::PowerCutFlash;
+  hal::HalError set_locked(std::size_t, std::size_t, bool) override {
+    return hal::HalError::kUnsupported;
+  }
+};
+
+TEST(StoreWithoutLocksTest, WorksWhenTheFlashCannotLock) {
+  UnlockableFlash flash(kBlocks, kBlockBytes);
+  CalibrationStore store(flash);
+  ASSERT_TRUE(store.mount().ok());
+  const auto factory = make_record(3, 90);
+  ASSERT_TRUE(store.save_factory(factory).ok());
+  CalibrationStore rebooted(flash);
+  ASSERT_TRUE(rebooted.mount().ok());
+  EXPECT_EQ(active_record(rebooted), factory);
+}
+
 TEST_F(StoreTest, FlashErrorsAreReported) {
   ASSERT_TRUE(store_.mount().ok());
   const auto good = make_record(1, 50);
