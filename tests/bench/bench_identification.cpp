@@ -29,17 +29,27 @@ std::vector<testing::SyntheticFrame> make_frames(const testing::FrameSpec& spec,
   return frames;
 }
 
+// The solver with its workspace, allocated once as the firmware holds it.
+struct Solver {
+  bool identify(const testing::SyntheticFrame& frame) {
+    return identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out).ok();
+  }
+  bool track(const testing::SyntheticFrame& frame, const TrackingPrediction& prediction) {
+    return identifier->track(frame.candidates, frame.detections, camera, prediction, *out).ok();
+  }
+
+  const IdentificationCamera camera{};
+  const std::unique_ptr<StarIdentifier> identifier = std::make_unique<StarIdentifier>();
+  const std::unique_ptr<Identification> out = std::make_unique<Identification>();
+};
+
 void BM_IdentifyWithPrior(benchmark::State& state) {
   const std::vector<testing::SyntheticFrame> frames = make_frames(testing::FrameSpec{}, 101);
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
-  const IdentificationCamera camera;
+  Solver solver;
   std::size_t f = 0, failures = 0;
   for (auto _ : state) {
-    const testing::SyntheticFrame& frame = frames[f++ % frames.size()];
-    failures +=
-        !identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out).ok();
-    benchmark::DoNotOptimize(out->r_cam_from_cat);
+    failures += solver.identify(frames[f++ % frames.size()]) ? 0 : 1;
+    benchmark::DoNotOptimize(solver.out->r_cam_from_cat);
   }
   state.counters["failures"] = static_cast<double>(failures);
 }
@@ -47,17 +57,15 @@ BENCHMARK(BM_IdentifyWithPrior)->Unit(benchmark::kMicrosecond);
 
 void BM_TrackFrame(benchmark::State& state) {
   const std::vector<testing::SyntheticFrame> frames = make_frames(testing::FrameSpec{}, 201);
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
-  const IdentificationCamera camera;
+  Solver solver;
   // Predictions: each frame's prior-search attitude, moved by 50" (motion between frames).
   std::vector<TrackingPrediction> predictions;
   std::mt19937_64 rng(202);
   for (const testing::SyntheticFrame& frame : frames) {
     TrackingPrediction p;
-    if (identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out).ok()) {
-      p.r_cam_from_cat = out->r_cam_from_cat;
-      p.focal_scale = out->focal_scale;
+    if (solver.identify(frame)) {
+      p.r_cam_from_cat = solver.out->r_cam_from_cat;
+      p.focal_scale = solver.out->focal_scale;
     }
     p.r_cam_from_cat =
         Eigen::AngleAxisd(50.0 * testing::kArcsec, testing::random_unit(rng)).toRotationMatrix() *
@@ -67,10 +75,8 @@ void BM_TrackFrame(benchmark::State& state) {
   std::size_t f = 0, failures = 0;
   for (auto _ : state) {
     const std::size_t k = f++ % frames.size();
-    failures +=
-        !identifier->track(frames[k].candidates, frames[k].detections, camera, predictions[k], *out)
-             .ok();
-    benchmark::DoNotOptimize(out->r_cam_from_cat);
+    failures += solver.track(frames[k], predictions[k]) ? 0 : 1;
+    benchmark::DoNotOptimize(solver.out->r_cam_from_cat);
   }
   state.counters["failures"] = static_cast<double>(failures);
 }
@@ -80,15 +86,9 @@ void BM_RefuseCloudyFrame(benchmark::State& state) {
   testing::FrameSpec spec;
   spec.max_real_stars = 5;
   const std::vector<testing::SyntheticFrame> frames = make_frames(spec, 301);
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
-  const IdentificationCamera camera;
+  Solver solver;
   std::size_t f = 0, accepted = 0;
-  for (auto _ : state) {
-    const testing::SyntheticFrame& frame = frames[f++ % frames.size()];
-    accepted +=
-        identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out).ok();
-  }
+  for (auto _ : state) accepted += solver.identify(frames[f++ % frames.size()]) ? 1 : 0;
   state.counters["accepted"] = static_cast<double>(accepted);
 }
 BENCHMARK(BM_RefuseCloudyFrame)->Unit(benchmark::kMicrosecond);

@@ -40,11 +40,23 @@ struct RunStats {
   double worst_error_px = 0.0;
 };
 
-RunStats run_frames(const testing::ConeSource& sky, const testing::FrameSpec& spec, int frames,
-                    std::uint64_t seed, const char* label) {
-  const IdentificationCamera camera;
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
+// The solver (its workspace once, as the firmware holds it) and the frame camera.
+class IdentificationFrames : public ::testing::Test {
+ protected:
+  Status<IdentificationError> identify(const testing::SyntheticFrame& frame) {
+    return identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out);
+  }
+  RunStats run_frames(const testing::ConeSource& sky, const testing::FrameSpec& spec, int frames,
+                      std::uint64_t seed, const char* label);
+
+  const IdentificationCamera camera{};
+  const std::unique_ptr<StarIdentifier> identifier = std::make_unique<StarIdentifier>();
+  const std::unique_ptr<Identification> out = std::make_unique<Identification>();
+};
+
+RunStats IdentificationFrames::run_frames(const testing::ConeSource& sky,
+                                          const testing::FrameSpec& spec, int frames,
+                                          std::uint64_t seed, const char* label) {
   std::mt19937_64 rng(seed);
   RunStats stats;
   for (int f = 0; f < frames; ++f) {
@@ -52,8 +64,7 @@ RunStats run_frames(const testing::ConeSource& sky, const testing::FrameSpec& sp
         testing::make_frame(sky, spec, camera, identifier->config(), rng);
     ++stats.frames;
     stats.detections += frame.detections.size();
-    const auto status =
-        identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out);
+    const auto status = identify(frame);
     if (!status) {
       ++stats.refused;
       if (std::getenv("ZENITH_IDENT_VERBOSE") != nullptr) {
@@ -100,13 +111,13 @@ void expect_acceptance(const RunStats& stats) {
   EXPECT_LE(stats.spurious_matched, static_cast<std::size_t>(stats.frames) / 50 + 2);
 }
 
-TEST(IdentificationFrames, FiveHundredUniformFieldFrames) {
+TEST_F(IdentificationFrames, FiveHundredUniformFieldFrames) {
   const RunStats stats =
       run_frames(testing::uniform_star_field(11), testing::FrameSpec{}, 500, 12, "uniform");
   expect_acceptance(stats);
 }
 
-TEST(IdentificationFrames, FiveHundredRealCatalogFrames) {
+TEST_F(IdentificationFrames, FiveHundredRealCatalogFrames) {
   const auto image = testing::load_default_catalog();
   if (!image) GTEST_SKIP() << "default catalog not built (set ZENITH_CATALOG_FILE)";
   const auto view = CatalogView::open(*image);
@@ -116,11 +127,8 @@ TEST(IdentificationFrames, FiveHundredRealCatalogFrames) {
   expect_acceptance(stats);
 }
 
-TEST(IdentificationFrames, CloudyFramesAreRefused) {
+TEST_F(IdentificationFrames, CloudyFramesAreRefused) {
   // Two to five real stars survive the clouds, plus the usual spurious detections.
-  const IdentificationCamera camera;
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
   const testing::ConeSource sky = testing::uniform_star_field(21);
   std::mt19937_64 rng(22);
   int refused = 0, wrong = 0;
@@ -130,9 +138,7 @@ TEST(IdentificationFrames, CloudyFramesAreRefused) {
     spec.max_real_stars = 2 + static_cast<std::size_t>(f % 4);
     const testing::SyntheticFrame frame =
         testing::make_frame(sky, spec, camera, identifier->config(), rng);
-    const auto status =
-        identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out);
-    if (!status) {
+    if (!identify(frame)) {
       ++refused;
       continue;
     }
@@ -151,10 +157,7 @@ TEST(IdentificationFrames, CloudyFramesAreRefused) {
   EXPECT_EQ(refused, kFrames);
 }
 
-TEST(IdentificationFrames, TrackingFollowsAndFallsBackToThePrior) {
-  const IdentificationCamera camera;
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
+TEST_F(IdentificationFrames, TrackingFollowsAndFallsBackToThePrior) {
   const testing::ConeSource sky = testing::uniform_star_field(31);
   std::mt19937_64 rng(32);
   int tracked = 0, fell_back = 0;
@@ -164,8 +167,7 @@ TEST(IdentificationFrames, TrackingFollowsAndFallsBackToThePrior) {
         testing::make_frame(sky, testing::FrameSpec{}, camera, identifier->config(), rng);
     // The prior search fixes the attitude (and with it the uncalibrated principal point);
     // the next prediction is off by ~5 px (motion since that frame): tracking must hold.
-    ASSERT_TRUE(
-        identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out).ok());
+    ASSERT_TRUE(identify(frame).ok());
     TrackingPrediction near;
     near.r_cam_from_cat =
         Eigen::AngleAxisd(50.0 * kArcsec, testing::random_unit(rng)).toRotationMatrix() *
@@ -199,18 +201,14 @@ TEST(IdentificationFrames, TrackingFollowsAndFallsBackToThePrior) {
   EXPECT_GE(fell_back, kFrames - 1);
 }
 
-TEST(IdentificationFrames, SolvesWithoutEigenAllocation) {
-  const IdentificationCamera camera;
-  const auto identifier = std::make_unique<StarIdentifier>();
-  const auto out = std::make_unique<Identification>();
+TEST_F(IdentificationFrames, SolvesWithoutEigenAllocation) {
   std::mt19937_64 rng(41);
   const testing::SyntheticFrame frame = testing::make_frame(
       testing::uniform_star_field(42), testing::FrameSpec{}, camera, identifier->config(), rng);
   TrackingPrediction prediction;
   prediction.r_cam_from_cat = frame.r_cam_from_cat;
   Eigen::internal::set_is_malloc_allowed(false);
-  const bool identified =
-      identifier->identify(frame.candidates, frame.detections, camera, frame.prior, *out).ok();
+  const bool identified = identify(frame).ok();
   const bool tracked =
       identifier->track(frame.candidates, frame.detections, camera, prediction, *out).ok();
   Eigen::internal::set_is_malloc_allowed(true);
