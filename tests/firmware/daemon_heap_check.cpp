@@ -6,10 +6,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <memory>
 #include <new>
 #include <string>
@@ -70,10 +67,8 @@ namespace zenith::firmware::daemon::test {
 namespace {
 
 TEST(DaemonHeap, NoAllocationAfterStartUp) {
-  std::ifstream in(ZENITH_CATALOG_FILE, std::ios::binary);
-  std::vector<char> image((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto opened =
-      catalog::CatalogView::open({reinterpret_cast<const std::byte*>(image.data()), image.size()});
+  const std::vector<std::byte> image = read_catalog_image();
+  auto opened = catalog::CatalogView::open(image);
   ASSERT_TRUE(opened.ok());
   const catalog::CatalogView catalog = *opened;
 

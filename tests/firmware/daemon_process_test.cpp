@@ -14,7 +14,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <memory>
 #include <random>
 #include <string>
@@ -53,6 +52,24 @@ std::vector<std::string> zenithd_command() {
   }
   command.emplace_back(ZENITHD_PATH);
   return command;
+}
+
+// One $PZEN,ATT (its fields) against the truth: a base attitude (status 0) with calibration
+// `sequence`, within 3 sigma of the pipeline issue's 1" (pitch, roll) and 15" (heading); the
+// output's 4 decimals of a degree add 0.2" of rounding.
+void expect_base_attitude(const std::vector<std::string>& a, std::uint32_t sequence,
+                          double heading_deg, double pitch_deg, double roll_deg) {
+  ASSERT_EQ(a.size(), 12u);
+  EXPECT_EQ(a[11], "0") << "base attitude with the calibration applied";
+  EXPECT_EQ(a[10], std::to_string(sequence));
+  const double dh = std::remainder(std::stod(a[3]) - heading_deg, 360.0) * kArcsecPerDeg;
+  const double dp = (std::stod(a[4]) - pitch_deg) * kArcsecPerDeg;
+  const double dr = (std::stod(a[5]) - roll_deg) * kArcsecPerDeg;
+  std::printf("ATT %s: error heading %.2f\" pitch %.2f\" roll %.2f\" (sigma %s %s %s deg)\n",
+              a[2].c_str(), dh, dp, dr, a[6].c_str(), a[7].c_str(), a[8].c_str());
+  EXPECT_LT(std::abs(dp), 3.5);
+  EXPECT_LT(std::abs(dr), 3.5);
+  EXPECT_LT(std::abs(dh), 45.0);
 }
 
 class DaemonProcessTest : public ::testing::Test {
@@ -182,21 +199,7 @@ TEST_F(FactoryCalibrated, LaterProcessAppliesTheStoredCalibrationToATiltedBase) 
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto att = lines_with(r.out, "$PZEN,ATT");
   ASSERT_EQ(att.size(), 3u) << r.out << r.err;
-  for (const auto& a : att) {
-    ASSERT_EQ(a.size(), 12u);
-    EXPECT_EQ(a[11], "0") << "base attitude with the calibration applied";
-    EXPECT_EQ(a[10], std::to_string(stored->sequence));
-    const double dh = std::remainder(std::stod(a[3]) - 37.0, 360.0) * kArcsecPerDeg;
-    const double dp = (std::stod(a[4]) - 2.0) * kArcsecPerDeg;
-    const double dr = (std::stod(a[5]) + 1.5) * kArcsecPerDeg;
-    std::printf("ATT %s: error heading %.2f\" pitch %.2f\" roll %.2f\" (sigma %s %s %s deg)\n",
-                a[2].c_str(), dh, dp, dr, a[6].c_str(), a[7].c_str(), a[8].c_str());
-    // 3 sigma of the pipeline issue's 1" (pitch, roll) and 15" (heading); the output's 4
-    // decimals of a degree add 0.2" of rounding.
-    EXPECT_LT(std::abs(dp), 3.5);
-    EXPECT_LT(std::abs(dr), 3.5);
-    EXPECT_LT(std::abs(dh), 45.0);
-  }
+  for (const auto& a : att) expect_base_attitude(a, stored->sequence, 37.0, 2.0, -1.5);
 }
 
 // Recorded frames (rendered here by the same simulator and written as FITS) replay with their
@@ -205,11 +208,8 @@ TEST_F(FactoryCalibrated, ReplayedFramesUseTheirOwnTimesAndTheStoredCalibration)
   ASSERT_EQ(calibration_.exit_code, 0);
   const auto stored = stored_calibration(flash_);
   ASSERT_TRUE(stored.has_value());
-  std::ifstream in(ZENITH_CATALOG_FILE, std::ios::binary);
-  const std::vector<char> image((std::istreambuf_iterator<char>(in)),
-                                std::istreambuf_iterator<char>());
-  const auto catalog =
-      catalog::CatalogView::open({reinterpret_cast<const std::byte*>(image.data()), image.size()});
+  const std::vector<std::byte> image = read_catalog_image();
+  const auto catalog = catalog::CatalogView::open(image);
   ASSERT_TRUE(catalog.ok());
   SimSpec spec;
   std::string_view bad;
@@ -234,18 +234,7 @@ TEST_F(FactoryCalibrated, ReplayedFramesUseTheirOwnTimesAndTheStoredCalibration)
   ASSERT_EQ(att.size(), 2u) << r.out << r.err;
   EXPECT_EQ(att[0][2], "123339.343");
   EXPECT_EQ(att[1][2], "123349.343");
-  for (const auto& a : att) {
-    ASSERT_EQ(a.size(), 12u);
-    EXPECT_EQ(a[11], "0");
-    const double dh = std::remainder(std::stod(a[3]) - 250.0, 360.0) * kArcsecPerDeg;
-    const double dp = (std::stod(a[4]) + 1.2) * kArcsecPerDeg;
-    const double dr = (std::stod(a[5]) - 0.8) * kArcsecPerDeg;
-    std::printf("replay ATT %s: error heading %.2f\" pitch %.2f\" roll %.2f\"\n", a[2].c_str(), dh,
-                dp, dr);
-    EXPECT_LT(std::abs(dp), 3.5);
-    EXPECT_LT(std::abs(dr), 3.5);
-    EXPECT_LT(std::abs(dh), 45.0);
-  }
+  for (const auto& a : att) expect_base_attitude(a, stored->sequence, 250.0, -1.2, 0.8);
 }
 
 TEST_F(FactoryCalibrated, SelfCalibrationOnATiltedCarrierGivesTheSameMapping) {

@@ -8,10 +8,7 @@
 #include <unistd.h>
 
 #include <array>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <memory>
 #include <random>
 #include <string>
@@ -126,14 +123,6 @@ TEST(SimSpec, RefusesUnknownKeysBadValuesAndNoTime) {
 
 // ------------------------------------------------------------------------ in-process daemon
 
-std::vector<std::byte> read_catalog() {
-  std::ifstream in(ZENITH_CATALOG_FILE, std::ios::binary);
-  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::vector<std::byte> out(bytes.size());
-  std::memcpy(out.data(), bytes.data(), bytes.size());
-  return out;
-}
-
 // A camera that always fails, and may refuse to start again.
 class FailingCamera final : public hal::Camera {
  public:
@@ -155,7 +144,7 @@ class FailingCamera final : public hal::Camera {
 class DaemonTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    image_ = read_catalog();
+    image_ = read_catalog_image();
     auto opened = catalog::CatalogView::open(image_);
     ASSERT_TRUE(opened.ok());
     catalog_ = *opened;

@@ -109,6 +109,13 @@ inline std::string read_text(const std::string& path) {
   return s.str();
 }
 
+// The default catalog the build made (ZENITH_CATALOG_FILE), as bytes.
+inline std::vector<std::byte> read_catalog_image() {
+  const std::string text = read_text(ZENITH_CATALOG_FILE);
+  const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
+  return {bytes, bytes + text.size()};
+}
+
 // The active calibration of a file flash, and who made it.
 struct StoredCalibration {
   calib::CalibrationParams params;
