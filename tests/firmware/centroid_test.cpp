@@ -234,18 +234,14 @@ Score run_trailed_frames(std::uint8_t bits, double gain, double bias, double snr
   return score;
 }
 
-void report(const char* name, const Score& s) {
+// The acceptance criteria on the scored frames.
+void expect_targets(const char* name, const Score& s, std::size_t min_bright) {
   std::printf(
       "[%s] SNR>=50: %zu stars, centroid RMS %.4f px, max %.4f px; SNR>=10: detected %zu/%zu "
       "(%.1f%%); reported %zu, spurious %zu\n",
       name, s.bright, s.rms_px(), s.max_error_px, s.detected, s.detectable,
       100.0 * s.detection_rate(), s.reported, s.spurious);
-}
-
-TEST(Centroid, TrailedSixteenBitFramesMeetTheAccuracyAndDetectionTargets) {
-  const Score s = run_trailed_frames(16, 1.0, 100.0, 400.0, 3);
-  report("16-bit", s);
-  ASSERT_GE(s.bright, 100u);
+  ASSERT_GE(s.bright, min_bright);
   EXPECT_LE(s.rms_px(), 0.05);
   EXPECT_GE(s.detection_rate(), 0.95);
   EXPECT_EQ(s.bright_flagged, 0u);
@@ -253,15 +249,13 @@ TEST(Centroid, TrailedSixteenBitFramesMeetTheAccuracyAndDetectionTargets) {
   EXPECT_LE(s.spurious, 3u);
 }
 
+TEST(Centroid, TrailedSixteenBitFramesMeetTheAccuracyAndDetectionTargets) {
+  expect_targets("16-bit", run_trailed_frames(16, 1.0, 100.0, 400.0, 3), 100);
+}
+
 TEST(Centroid, TrailedEightBitFramesMeetTheAccuracyAndDetectionTargets) {
   // 8 e-/ADU: background noise about 2 ADU; stars up to SNR 85 peak below 255.
-  const Score s = run_trailed_frames(8, 8.0, 10.0, 85.0, 3);
-  report("8-bit", s);
-  ASSERT_GE(s.bright, 50u);
-  EXPECT_LE(s.rms_px(), 0.05);
-  EXPECT_GE(s.detection_rate(), 0.95);
-  EXPECT_EQ(s.bright_flagged, 0u);
-  EXPECT_LE(s.spurious, 3u);
+  expect_targets("8-bit", run_trailed_frames(8, 8.0, 10.0, 85.0, 3), 50);
 }
 
 TEST(Centroid, NoiselessTrailedStarsHaveNoSystematicError) {
@@ -492,7 +486,9 @@ TEST(Centroid, EmptyFrameGivesNoStars) {
   render(p, Scene{}, f);
   CentroidResult result;
   ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), result).ok());
-  EXPECT_LE(result.stars.size(), 1u);
+  // Noise alone: no blob passes the threshold, area and SNR cuts (5 sigma on the smoothed
+  // frame leaves about 0.01 noise blobs in 49 000 pixels).
+  EXPECT_TRUE(result.stars.empty());
   EXPECT_FALSE(result.truncated);
 }
 

@@ -66,6 +66,28 @@ Moments moments(const Rendered& r, const RenderParams& p, double background) {
   return m;
 }
 
+struct PixelStats {
+  double mean = 0.0;
+  double variance = 0.0;
+};
+
+PixelStats pixel_stats(const Rendered& r, const RenderParams& p) {
+  double sum = 0.0;
+  double sum2 = 0.0;
+  for (std::size_t j = 0; j < p.height_px; ++j) {
+    for (std::size_t i = 0; i < p.width_px; ++i) {
+      const double v = pixel(r, p, i, j);
+      sum += v;
+      sum2 += v * v;
+    }
+  }
+  const double n = static_cast<double>(p.width_px) * p.height_px;
+  PixelStats st;
+  st.mean = sum / n;
+  st.variance = sum2 / n - st.mean * st.mean;
+  return st;
+}
+
 TEST(SkyRender, NoiselessStarKeepsItsFluxAndCentre) {
   const RenderParams p = small_params();
   Scene scene;
@@ -129,22 +151,11 @@ TEST(SkyRender, NoiseHasPoissonPlusReadVariance) {
   p.gain_e_per_adu = 2.0;
   p.bias_adu = 500.0;
   const Rendered r = render(p, Scene{});
-  double sum = 0.0;
-  double sum2 = 0.0;
-  const double n = 256.0 * 256.0;
-  for (std::size_t j = 0; j < 256; ++j) {
-    for (std::size_t i = 0; i < 256; ++i) {
-      const double v = pixel(r, p, i, j);
-      sum += v;
-      sum2 += v * v;
-    }
-  }
-  const double mean = sum / n;
-  const double var = sum2 / n - mean * mean;
+  const PixelStats st = pixel_stats(r, p);
   // Expected: bias + 400/2 = 700 ADU; variance (400 + 36)/4 + 1/12 (rounding) = 109.08 ADU^2.
   // Standard errors for 65536 pixels: mean 0.04 ADU, variance sqrt(2/n) = 0.55%; allow ~5 sigma.
-  EXPECT_NEAR(mean, 700.0, 0.2);
-  EXPECT_NEAR(var, 109.08, 109.08 * 0.03);
+  EXPECT_NEAR(st.mean, 700.0, 0.2);
+  EXPECT_NEAR(st.variance, 109.08, 109.08 * 0.03);
 }
 
 TEST(SkyRender, PoissonStatisticsForSmallMeans) {
@@ -156,20 +167,10 @@ TEST(SkyRender, PoissonStatisticsForSmallMeans) {
   p.read_noise_e = 0.0;
   p.bias_adu = 0.0;
   const Rendered r = render(p, Scene{});
-  double sum = 0.0;
-  double sum2 = 0.0;
-  const double n = 256.0 * 256.0;
-  for (std::size_t j = 0; j < 256; ++j) {
-    for (std::size_t i = 0; i < 256; ++i) {
-      const double v = pixel(r, p, i, j);
-      sum += v;
-      sum2 += v * v;
-    }
-  }
-  const double mean = sum / n;
+  const PixelStats st = pixel_stats(r, p);
   // Standard error of the mean sqrt(3/n) = 0.0068; of the variance about 0.02.
-  EXPECT_NEAR(mean, 3.0, 0.035);
-  EXPECT_NEAR(sum2 / n - mean * mean, 3.0, 0.1);
+  EXPECT_NEAR(st.mean, 3.0, 0.035);
+  EXPECT_NEAR(st.variance, 3.0, 0.1);
 }
 
 TEST(SkyRender, BackgroundGradientIsLinearAboutTheCentre) {
