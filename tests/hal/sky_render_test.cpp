@@ -7,6 +7,7 @@
 
 #include "hal/camera/sim/sim_camera.h"
 #include "hal/camera/sim/sky_render.h"
+#include "tests/hal/heap_counter.h"
 
 namespace zenith::hal::sim {
 namespace {
@@ -349,6 +350,23 @@ TEST(SimCamera, GainScalesTheConversionAndProviderErrorsDropAFrame) {
   EXPECT_EQ(v, 500);
   EXPECT_DOUBLE_EQ(camera.last_render_params().gain_e_per_adu, 2.0);
   EXPECT_EQ(camera.last_render_params().noise_seed, config.render.noise_seed + 2);
+}
+
+TEST(SimCamera, FramesAllocateNothingAfterStart) {
+  SimCameraConfig config;
+  config.render.width_px = 256;
+  config.render.height_px = 192;
+  config.render.hot_pixel_count = 20;
+  StepProvider provider;
+  SimCamera camera(config, provider);
+  ASSERT_EQ(camera.start(), HalError::kNone);
+  FrameView frame;
+  const std::size_t before = heap_allocation_count();
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
+    camera.release_frame();
+  }
+  EXPECT_EQ(heap_allocation_count(), before);
 }
 
 TEST(SimCamera, StartRejectsAZeroSizedFrame) {
