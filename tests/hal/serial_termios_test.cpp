@@ -6,6 +6,7 @@
 
 #include <array>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -156,7 +157,12 @@ TEST(StdioSerialPort, PipesAndEndOfInput) {
   EXPECT_EQ(port.read(buffer, n, 10), HalError::kTimeout);
   ::close(to_port[1]);
   EXPECT_EQ(port.read(buffer, n, 1000), HalError::kEndOfStream);
-  for (const int fd : {to_port[0], from_port[0], from_port[1]}) ::close(fd);
+  // The reader of the output went away: reported, not fatal, once SIGPIPE is ignored.
+  ::close(from_port[0]);
+  const auto previous = std::signal(SIGPIPE, SIG_IGN);
+  EXPECT_EQ(port.write(as_bytes("$PZEN,ACK\r\n")), HalError::kDeviceLost);
+  std::signal(SIGPIPE, previous);
+  for (const int fd : {to_port[0], from_port[1]}) ::close(fd);
 }
 
 }  // namespace

@@ -102,7 +102,8 @@ HalError FdSerialPort::write(std::span<const std::byte> data) {
       continue;
     }
     if (n == -EINTR) continue;
-    if (n != -EAGAIN) return n == -EIO ? HalError::kDeviceLost : from_result(n);
+    // EIO: the tty hung up; EPIPE: nobody reads the pipe any more (SIGPIPE ignored).
+    if (n != -EAGAIN) return n == -EIO || n == -EPIPE ? HalError::kDeviceLost : from_result(n);
     const int events = linux_sys::poll_one(write_fd_, POLLOUT, kSerialWriteTimeoutMs);
     if (events == 0) return HalError::kTimeout;
     if (events < 0 && events != -EINTR) return from_result(events);

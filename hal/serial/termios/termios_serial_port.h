@@ -35,6 +35,8 @@ class FdSerialPort : public SerialPort {
   // kTimeout with bytes_read = 0 when nothing came; kEndOfStream when the input was closed
   // (stdin at EOF); kDeviceLost when the line hung up (pty master closed, USB adapter pulled).
   HalError read(std::span<std::byte> out, std::size_t& bytes_read, int timeout_ms) override;
+  // kDeviceLost when the line hung up or the output pipe has no reader any more (the latter
+  // only where the program ignores SIGPIPE, which otherwise ends it first).
   HalError write(std::span<const std::byte> data) override;
 
  protected:
