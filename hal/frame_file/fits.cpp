@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "hal/frame_file/frame_file.h"
+#include "hal/frame_file/frame_file_error.h"
 #include "hal/posix_file.h"
 
 namespace zenith::hal {
@@ -38,11 +39,6 @@ class FitsHandle {
  private:
   fitsfile* file_ = nullptr;
 };
-
-HalError fail(FrameFileInfo& info, HalError error, const char* detail) {
-  info.error_detail = detail;
-  return error;
-}
 
 enum class KeyResult { kPresent, kAbsent, kBad };
 
@@ -95,10 +91,10 @@ HalError read_metadata(fitsfile* fits, FrameFileInfo& info) {
   double exposure_s = 0.0;
   switch (read_double_key(fits, "EXPTIME", exposure_s)) {
     case KeyResult::kBad:
-      return fail(info, HalError::kCorrupt, "bad EXPTIME");
+      return frame_file_fail(info, HalError::kCorrupt, "bad EXPTIME");
     case KeyResult::kPresent:
       if (exposure_s < 0.0 || exposure_s > kMaxExposureS) {
-        return fail(info, HalError::kCorrupt, "EXPTIME out of range");
+        return frame_file_fail(info, HalError::kCorrupt, "EXPTIME out of range");
       }
       info.has_exposure = true;
       info.exposure_us = static_cast<std::uint32_t>(std::lround(exposure_s * kUsPerSecond));
@@ -110,10 +106,10 @@ HalError read_metadata(fitsfile* fits, FrameFileInfo& info) {
   char text[FLEN_VALUE] = {};
   switch (read_string_key(fits, "TIMESYS", text)) {
     case KeyResult::kBad:
-      return fail(info, HalError::kCorrupt, "bad TIMESYS");
+      return frame_file_fail(info, HalError::kCorrupt, "bad TIMESYS");
     case KeyResult::kPresent:
       if (std::string_view(text) != "UTC") {
-        return fail(info, HalError::kUnsupported, "TIMESYS is not UTC");
+        return frame_file_fail(info, HalError::kUnsupported, "TIMESYS is not UTC");
       }
       break;
     case KeyResult::kAbsent:
@@ -127,17 +123,18 @@ HalError read_metadata(fitsfile* fits, FrameFileInfo& info) {
     date = read_string_key(fits, "DATE-OBS", text);
     is_start = true;
   }
-  if (date == KeyResult::kBad) return fail(info, HalError::kCorrupt, "bad DATE-AVG or DATE-OBS");
+  if (date == KeyResult::kBad)
+    return frame_file_fail(info, HalError::kCorrupt, "bad DATE-AVG or DATE-OBS");
   if (date == KeyResult::kPresent) {
     std::int64_t unix_ns = 0;
     if (parse_iso_utc(text, unix_ns) != HalError::kNone) {
-      return fail(info, HalError::kCorrupt, "DATE-AVG or DATE-OBS is not ISO 8601");
+      return frame_file_fail(info, HalError::kCorrupt, "DATE-AVG or DATE-OBS is not ISO 8601");
     }
     if (is_start) unix_ns += std::int64_t{info.exposure_us} * kNsPerUs / 2;
     info.has_utc = true;
     info.utc_mid_unix_ns = unix_ns;
     if (format_iso_utc(unix_ns, info.utc_mid_iso) != HalError::kNone) {
-      return fail(info, HalError::kCorrupt, "frame time outside years 0..9999");
+      return frame_file_fail(info, HalError::kCorrupt, "frame time outside years 0..9999");
     }
   }
 
@@ -146,14 +143,14 @@ HalError read_metadata(fitsfile* fits, FrameFileInfo& info) {
   const KeyResult lon = read_angle_key(fits, "SITELONG", site.longitude_deg);
   const KeyResult elev = read_double_key(fits, "SITEELEV", site.height_m);
   if (lat == KeyResult::kBad || lon == KeyResult::kBad || elev == KeyResult::kBad) {
-    return fail(info, HalError::kCorrupt, "bad SITELAT, SITELONG or SITEELEV");
+    return frame_file_fail(info, HalError::kCorrupt, "bad SITELAT, SITELONG or SITEELEV");
   }
   if ((lat == KeyResult::kPresent) != (lon == KeyResult::kPresent)) {
-    return fail(info, HalError::kCorrupt, "SITELAT and SITELONG must come together");
+    return frame_file_fail(info, HalError::kCorrupt, "SITELAT and SITELONG must come together");
   }
   if (lat == KeyResult::kPresent) {
     if (std::fabs(site.latitude_deg) > 90.0 || std::fabs(site.longitude_deg) > 360.0) {
-      return fail(info, HalError::kCorrupt, "SITELAT or SITELONG out of range");
+      return frame_file_fail(info, HalError::kCorrupt, "SITELAT or SITELONG out of range");
     }
     info.has_site = true;
     info.site = site;
@@ -190,13 +187,13 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
     // cfitsio reports only "could not open": find out why from the system first.
     PosixFile probe;
     if (const HalError error = probe.open_read(path); error != HalError::kNone) {
-      return fail(info, error, "cannot open the FITS file");
+      return frame_file_fail(info, error, "cannot open the FITS file");
     }
   }
   FitsHandle fits;
   int status = 0;
   fits_open_diskfile(fits.out(), path, READONLY, &status);
-  if (status != 0) return fail(info, HalError::kCorrupt, "not a readable FITS file");
+  if (status != 0) return frame_file_fail(info, HalError::kCorrupt, "not a readable FITS file");
 
   int bitpix = 0;
   int equivalent_bitpix = 0;
@@ -204,24 +201,25 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
   long naxes[2] = {0, 0};
   fits_get_img_param(fits.get(), 2, &bitpix, &naxis, naxes, &status);
   fits_get_img_equivtype(fits.get(), &equivalent_bitpix, &status);
-  if (status != 0) return fail(info, HalError::kCorrupt, "bad FITS primary header");
-  if (naxis != 2) return fail(info, HalError::kUnsupported, "FITS NAXIS is not 2");
+  if (status != 0) return frame_file_fail(info, HalError::kCorrupt, "bad FITS primary header");
+  if (naxis != 2) return frame_file_fail(info, HalError::kUnsupported, "FITS NAXIS is not 2");
   const bool is_8bit = bitpix == BYTE_IMG && equivalent_bitpix == BYTE_IMG;
   // Signed 16-bit samples are accepted as long as none is negative.
   const bool is_16bit =
       bitpix == SHORT_IMG && (equivalent_bitpix == USHORT_IMG || equivalent_bitpix == SHORT_IMG);
   if (!is_8bit && !is_16bit) {
-    return fail(info, HalError::kUnsupported,
-                "FITS BITPIX must be 8, or 16 (BZERO 32768 for unsigned), with BSCALE 1");
+    return frame_file_fail(
+        info, HalError::kUnsupported,
+        "FITS BITPIX must be 8, or 16 (BZERO 32768 for unsigned), with BSCALE 1");
   }
   if (naxes[0] <= 0 || naxes[1] <= 0) {
-    return fail(info, HalError::kCorrupt, "FITS NAXIS1 or NAXIS2 not positive");
+    return frame_file_fail(info, HalError::kCorrupt, "FITS NAXIS1 or NAXIS2 not positive");
   }
   const std::size_t sample_bytes = is_8bit ? 1 : 2;
   const auto width_px = static_cast<std::size_t>(naxes[0]);
   const auto height_px = static_cast<std::size_t>(naxes[1]);
   if (width_px > pixels.size() / sample_bytes / height_px) {
-    return fail(info, HalError::kUnsupported, "FITS frame larger than the frame buffer");
+    return frame_file_fail(info, HalError::kUnsupported, "FITS frame larger than the frame buffer");
   }
   const std::size_t sample_count = width_px * height_px;
 
@@ -233,8 +231,10 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
   int any_null = 0;
   fits_read_pix(fits.get(), is_8bit ? TBYTE : TUSHORT, first_pixel,
                 static_cast<LONGLONG>(sample_count), nullptr, pixels.data(), &any_null, &status);
-  if (status == NUM_OVERFLOW) return fail(info, HalError::kCorrupt, "negative FITS samples");
-  if (status != 0) return fail(info, HalError::kCorrupt, "FITS pixel data truncated or unreadable");
+  if (status == NUM_OVERFLOW)
+    return frame_file_fail(info, HalError::kCorrupt, "negative FITS samples");
+  if (status != 0)
+    return frame_file_fail(info, HalError::kCorrupt, "FITS pixel data truncated or unreadable");
 
   info.width_px = static_cast<std::uint32_t>(width_px);
   info.height_px = static_cast<std::uint32_t>(height_px);
@@ -300,16 +300,16 @@ HalError read_frame_file(const char* path, std::span<std::byte> pixels, FrameFil
   {
     PosixFile file;
     if (const HalError error = file.open_read(path); error != HalError::kNone) {
-      return fail(info, error, "cannot open the frame file");
+      return frame_file_fail(info, error, "cannot open the frame file");
     }
     if (file.read_at(0, magic) != HalError::kNone) {
-      return fail(info, HalError::kCorrupt, "frame file too short");
+      return frame_file_fail(info, HalError::kCorrupt, "frame file too short");
     }
   }
   const std::string_view text(reinterpret_cast<const char*>(magic.data()), magic.size());
   if (text.starts_with("P5")) return read_pgm(path, pixels, info);
   if (text == "SIMPLE  =") return read_fits(path, pixels, info);
-  return fail(info, HalError::kCorrupt, "neither a binary PGM nor a FITS file");
+  return frame_file_fail(info, HalError::kCorrupt, "neither a binary PGM nor a FITS file");
 }
 
 }  // namespace zenith::hal

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "hal/frame_file/frame_file.h"
+#include "hal/frame_file/frame_file_error.h"
 #include "hal/posix_file.h"
 
 namespace zenith::hal {
@@ -79,22 +80,17 @@ std::uint8_t bits_for(std::uint32_t maxval) {
   return bits;
 }
 
-HalError fail(FrameFileInfo& info, HalError error, const char* detail) {
-  info.error_detail = detail;
-  return error;
-}
-
 }  // namespace
 
 HalError read_pgm(const char* path, std::span<std::byte> pixels, FrameFileInfo& info) {
   info = FrameFileInfo{};
   PosixFile file;
   if (const HalError error = file.open_read(path); error != HalError::kNone) {
-    return fail(info, error, "cannot open the PGM file");
+    return frame_file_fail(info, error, "cannot open the PGM file");
   }
   std::size_t file_bytes = 0;
   if (const HalError error = file.size_bytes(file_bytes); error != HalError::kNone) {
-    return fail(info, error, "cannot stat the PGM file");
+    return frame_file_fail(info, error, "cannot stat the PGM file");
   }
 
   std::array<char, kPgmHeaderCapacity> header{};
@@ -102,42 +98,43 @@ HalError read_pgm(const char* path, std::span<std::byte> pixels, FrameFileInfo& 
   if (const HalError error =
           file.read_at(0, std::as_writable_bytes(std::span(header)).first(header_bytes));
       error != HalError::kNone) {
-    return fail(info, error, "cannot read the PGM header");
+    return frame_file_fail(info, error, "cannot read the PGM header");
   }
   PgmHeaderParser parser(std::span<const char>(header.data(), header_bytes));
-  if (!parser.read_magic()) return fail(info, HalError::kCorrupt, "not a binary PGM (no P5)");
+  if (!parser.read_magic())
+    return frame_file_fail(info, HalError::kCorrupt, "not a binary PGM (no P5)");
   std::uint32_t width_px = 0;
   std::uint32_t height_px = 0;
   std::uint32_t maxval = 0;
   std::size_t raster_offset = 0;
   if (!parser.read_field(kPgmMaxDimensionPx, width_px) ||
       !parser.read_field(kPgmMaxDimensionPx, height_px)) {
-    return fail(info, HalError::kCorrupt, "bad PGM width or height");
+    return frame_file_fail(info, HalError::kCorrupt, "bad PGM width or height");
   }
   if (!parser.read_field(kPgmMaxval, maxval)) {
-    return fail(info, HalError::kCorrupt, "bad PGM maxval (must be 1..65535)");
+    return frame_file_fail(info, HalError::kCorrupt, "bad PGM maxval (must be 1..65535)");
   }
   if (!parser.end_header(raster_offset)) {
-    return fail(info, HalError::kCorrupt, "PGM header not terminated by whitespace");
+    return frame_file_fail(info, HalError::kCorrupt, "PGM header not terminated by whitespace");
   }
 
   const std::size_t sample_bytes = maxval < 256 ? 1 : 2;
   const std::size_t row_bytes = std::size_t{width_px} * sample_bytes;
   const std::size_t raster_bytes = row_bytes * height_px;
   if (raster_bytes > pixels.size()) {
-    return fail(info, HalError::kUnsupported, "PGM frame larger than the frame buffer");
+    return frame_file_fail(info, HalError::kUnsupported, "PGM frame larger than the frame buffer");
   }
   if (file_bytes < raster_offset || file_bytes - raster_offset < raster_bytes) {
-    return fail(info, HalError::kCorrupt, "PGM pixel data truncated");
+    return frame_file_fail(info, HalError::kCorrupt, "PGM pixel data truncated");
   }
   const std::span<std::byte> raster = pixels.first(raster_bytes);
   if (const HalError error = file.read_at(raster_offset, raster); error != HalError::kNone) {
-    return fail(info, error, "cannot read the PGM pixel data");
+    return frame_file_fail(info, error, "cannot read the PGM pixel data");
   }
   if (sample_bytes == 1) {
     for (const std::byte sample : raster) {
       if (std::to_integer<std::uint32_t>(sample) > maxval) {
-        return fail(info, HalError::kCorrupt, "PGM sample above maxval");
+        return frame_file_fail(info, HalError::kCorrupt, "PGM sample above maxval");
       }
     }
   } else {
@@ -145,7 +142,8 @@ HalError read_pgm(const char* path, std::span<std::byte> pixels, FrameFileInfo& 
     for (std::size_t i = 0; i < raster_bytes; i += 2) {
       const auto value = static_cast<std::uint16_t>(std::to_integer<unsigned>(raster[i]) << 8 |
                                                     std::to_integer<unsigned>(raster[i + 1]));
-      if (value > maxval) return fail(info, HalError::kCorrupt, "PGM sample above maxval");
+      if (value > maxval)
+        return frame_file_fail(info, HalError::kCorrupt, "PGM sample above maxval");
       std::memcpy(&raster[i], &value, sizeof value);
     }
   }
