@@ -12,7 +12,7 @@
 // matches and an estimated false-match probability below the configured bound; otherwise the
 // solver refuses.
 //
-// All memory is inside the object (about 1.4 MB): construct it once at start-up (static or
+// All memory is inside the object (about 1.3 MB): construct it once at start-up (static or
 // long-lived), then solve frame after frame without allocating.
 #pragma once
 
