@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/hal/heap_counter.h"
+
 namespace zenith::hal {
 namespace {
 
@@ -51,7 +53,12 @@ struct FakeV4l2 {
   std::uint32_t fourcc = 0;
   std::uint32_t bytesperline = 0;
   std::vector<std::vector<std::byte>> memory;
-  std::deque<std::uint32_t> queued;
+  // A vector within its reserved capacity: queueing never allocates (the heap test below).
+  std::vector<std::uint32_t> queued = [] {
+    std::vector<std::uint32_t> v;
+    v.reserve(16);
+    return v;
+  }();
   bool streaming = false;
   int open_fds = 0;
   int mapped = 0;
@@ -97,7 +104,7 @@ int fake_dqbuf(v4l2_buffer* buffer) {
   if (event.kind == Event::kLost) return -ENODEV;
   if (fake->queued.empty()) return -EAGAIN;
   const std::uint32_t index = fake->queued.front();
-  fake->queued.pop_front();
+  fake->queued.erase(fake->queued.begin());
   std::fill(fake->memory[index].begin(), fake->memory[index].end(), std::byte{event.fill});
   buffer->index = index;
   buffer->flags = event.flags;
@@ -326,6 +333,19 @@ TEST_F(V4l2CameraTest, SequenceGapsCountDroppedFrames) {
     EXPECT_EQ(frame.dropped_before, dropped) << frame.sequence;
   }
   EXPECT_EQ(camera.dropped_frames(), 2u);
+}
+
+TEST_F(V4l2CameraTest, SteadyStateAllocatesNothing) {
+  V4l2Camera camera(config_, kFakeSyscalls);
+  ASSERT_EQ(camera.start(), HalError::kNone);
+  for (std::uint32_t i = 0; i < 200; ++i) device_.script.push_back(frame_event(i));
+  FrameView frame;
+  const std::size_t before = heap_allocation_count();
+  for (std::uint32_t i = 0; i < 200; ++i) {
+    ASSERT_EQ(camera.next_frame(frame, 100), HalError::kNone);
+    camera.release_frame();
+  }
+  EXPECT_EQ(heap_allocation_count(), before);
 }
 
 TEST_F(V4l2CameraTest, DeviceLost) {
