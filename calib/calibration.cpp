@@ -37,6 +37,13 @@ Regressors regressors_at(double u, double v) {
 // Degree in x, y of the regressor of each per-axis unknown (for un-scaling to seed units).
 constexpr std::array<int, kMaxAxisUnknowns> kDegree = {1, 1, 0, 2, 2, 2, 3};
 
+// scale^-degree of each unknown: a scaled coefficient times this is in the seed's units.
+std::array<double, kMaxAxisUnknowns> unscale_factors(double scale_px) {
+  std::array<double, kMaxAxisUnknowns> factors{};
+  for (int j = 0; j < kMaxAxisUnknowns; ++j) factors[j] = std::pow(scale_px, -kDegree[j]);
+  return factors;
+}
+
 // Per-axis regressor vector phi(u, v) of the model (length = unknowns per axis).
 AxisVector axis_regressors(const SystemLayout& layout, double u, double v, bool y_axis) {
   const Regressors r = regressors_at(u, v);
@@ -70,10 +77,10 @@ ModelParams params_from_fits(CalibrationModel model, const AxisFit& fit_x, const
                              double scale_px) {
   std::array<double, kMaxAxisUnknowns> bx{}, by{};
   const int p = static_cast<int>(fit_x.coefficients.size());
+  const std::array<double, kMaxAxisUnknowns> unscale = unscale_factors(scale_px);
   for (int j = 0; j < p; ++j) {
-    const double unscale = std::pow(scale_px, -kDegree[j]);
-    bx[j] = fit_x.coefficients(j) * unscale;
-    by[j] = fit_y.coefficients(j) * unscale;
+    bx[j] = fit_x.coefficients(j) * unscale[j];
+    by[j] = fit_y.coefficients(j) * unscale[j];
   }
   ModelParams params;
   params.model = model;
@@ -134,18 +141,24 @@ bool has_duplicates(std::span<const StarObservation> stars, std::span<std::uint3
   return false;
 }
 
-// The two angles (rad) in which residuals are reported: RA and Dec of date with r_eq_from_ned,
-// otherwise the east and north angles about the base normal in ned.
-Eigen::Vector2d report_angles(const Eigen::Vector3d& dir_ned, const FrameObservation& frame) {
-  if (frame.r_eq_from_ned) {
-    const Eigen::Vector3d eq = (*frame.r_eq_from_ned * dir_ned).normalized();
-    return {std::atan2(eq.y(), eq.x()), std::asin(std::clamp(eq.z(), -1.0, 1.0))};
-  }
+// The frame in which a frame's residual angles are reported: apparent equatorial of date with
+// r_eq_from_ned (angles RA, Dec); otherwise east, north, up about the base normal in ned
+// (angles east and north of the normal).
+Eigen::Matrix3d r_report_from_ned(const FrameObservation& frame) {
+  if (frame.r_eq_from_ned) return *frame.r_eq_from_ned;
   const Eigen::Vector3d up_ned = frame.r_base_from_ned.transpose() * Eigen::Vector3d(0, 0, -1);
   const Eigen::Vector3d north = (Eigen::Vector3d::UnitX() - up_ned.x() * up_ned).normalized();
-  const Eigen::Vector3d east = up_ned.cross(north);
-  const double up = dir_ned.dot(up_ned);
-  return {std::atan2(dir_ned.dot(east), up), std::atan2(dir_ned.dot(north), up)};
+  Eigen::Matrix3d r;
+  r.row(0) = up_ned.cross(north).transpose();
+  r.row(1) = north.transpose();
+  r.row(2) = up_ned.transpose();
+  return r;
+}
+
+// The two reported angles (rad) of a unit direction already in the report frame.
+Eigen::Vector2d report_angles(const Eigen::Vector3d& dir, bool equatorial) {
+  if (equatorial) return {std::atan2(dir.y(), dir.x()), std::asin(std::clamp(dir.z(), -1.0, 1.0))};
+  return {std::atan2(dir.x(), dir.z()), std::atan2(dir.y(), dir.z())};
 }
 
 double wrap_pi(double angle_rad) { return std::remainder(angle_rad, 2.0 * std::numbers::pi); }
@@ -319,11 +332,15 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
   solution.r_inverse_x = fit_x.r_inverse;
   solution.r_inverse_y = fit_y.r_inverse;
 
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    ws.r_report_from_ned[f] = r_report_from_ned(frames[f]);
+    ws.r_report_from_base[f] = ws.r_report_from_ned[f] * frames[f].r_base_from_ned.transpose();
+  }
   solution.residuals.clear();
   double radial_sum = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const StarObservation& star = stars[i];
-    const FrameObservation& frame = frames[star.frame_index];
+    const bool equatorial = frames[star.frame_index].r_eq_from_ned.has_value();
     StarResidual r;
     r.frame_index = star.frame_index;
     r.star_id = star.star_id;
@@ -333,10 +350,12 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
     const Eigen::Vector2d calibrated_px =
         reference_from_measured(solution.params, star.measured_px);
     r.residual_px = calibrated_px - ws.reference_px[i];
-    const Eigen::Vector3d calibrated_ned =
-        frame.r_base_from_ned.transpose() * base_from_reference(calibrated_px, options.optics);
-    const Eigen::Vector2d angles_b = report_angles(calibrated_ned, frame);
-    const Eigen::Vector2d angles = report_angles(star.dir_ned.normalized(), frame);
+    const Eigen::Vector2d angles_b =
+        report_angles(ws.r_report_from_base[star.frame_index] *
+                          base_from_reference(calibrated_px, options.optics),
+                      equatorial);
+    const Eigen::Vector2d angles = report_angles(
+        ws.r_report_from_ned[star.frame_index] * star.dir_ned.normalized(), equatorial);
     r.alpha_b_deg = angles_b.x() * kRadToDeg;
     r.alpha_deg = angles.x() * kRadToDeg;
     r.delta_b_deg = angles_b.y() * kRadToDeg;
@@ -360,6 +379,7 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
   q.rms_px = std::sqrt(radial_sum / static_cast<double>(active_count));
 
   // Covariance in seed units: parameter j of an axis is its scaled coefficient / s^degree.
+  const std::array<double, kMaxAxisUnknowns> unscale = unscale_factors(scale_px);
   for (int axis = 0; axis < 2; ++axis) {
     const AxisMatrix& r_inverse = axis == 0 ? fit_x.r_inverse : fit_y.r_inverse;
     const double sigma = axis == 0 ? q.sigma_x_px : q.sigma_y_px;
@@ -367,7 +387,7 @@ Status<CalibError> solve_calibration(std::span<const StarObservation> stars,
     for (int i = 0; i < p; ++i) {
       for (int j = 0; j < p; ++j) {
         q.covariance(axis * kMaxAxisUnknowns + i, axis * kMaxAxisUnknowns + j) =
-            cov(i, j) * std::pow(scale_px, -kDegree[i] - kDegree[j]);
+            cov(i, j) * unscale[i] * unscale[j];
       }
     }
   }

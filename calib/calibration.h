@@ -170,6 +170,8 @@ struct CalibrationWorkspace {
   std::array<double, 2 * kMaxCalibrationStars> scratch_x;
   std::array<double, 2 * kMaxCalibrationStars> scratch_y;
   std::array<bool, kMaxCalibrationStars> active;
+  std::array<Eigen::Matrix3d, kMaxCalibrationFrames> r_report_from_ned;
+  std::array<Eigen::Matrix3d, kMaxCalibrationFrames> r_report_from_base;
 };
 
 // Solves the calibration of `stars` observed in `frames`. On success fills `solution` (its

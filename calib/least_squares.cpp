@@ -1,7 +1,6 @@
 #include "calib/least_squares.h"
 
 #include <Eigen/Householder>
-#include <Eigen/SVD>
 #include <array>
 
 namespace zenith::calib {
@@ -39,20 +38,20 @@ Status<CalibError> finish_axis(const Eigen::Ref<Eigen::MatrixXd>& system, int sh
     r(shared, shared) = extra_diagonal;
   }
 
-  const Eigen::JacobiSVD<AxisMatrix> svd(r);
-  const auto& singular = svd.singularValues();
-  const double largest = singular(0);
-  const double smallest = singular(p - 1);
-  if (!(largest > 0.0) || !(smallest > kRankTolerance * largest)) {
+  // Frobenius-norm condition number ||R||_F ||R^-1||_F of the equilibrated matrix (an upper
+  // bound of the 2-norm one within a factor p; an SVD of R would cost more than the QR).
+  const auto upper = r.triangularView<Eigen::Upper>();
+  const double min_diagonal = r.diagonal().cwiseAbs().minCoeff();
+  if (!(min_diagonal > kRankTolerance * r.diagonal().cwiseAbs().maxCoeff())) {
     return CalibError::kRankDeficient;
   }
-  fit.condition_number = largest / smallest;
+  fit.r_inverse = upper.solve(AxisMatrix::Identity(p, p));
+  fit.condition_number = r.norm() * fit.r_inverse.norm();
+  if (!(fit.condition_number < 1.0 / kRankTolerance)) return CalibError::kRankDeficient;
   if (!(fit.condition_number <= max_condition_number)) return CalibError::kIllConditioned;
 
   const AxisVector qtb = system.col(rhs_column).head(p);
-  const auto upper = r.triangularView<Eigen::Upper>();
   fit.coefficients = upper.solve(qtb);
-  fit.r_inverse = upper.solve(AxisMatrix::Identity(p, p));
   // The equilibrated system solved for D x; undo the column scaling D.
   for (int j = 0; j < p; ++j) {
     const double norm = column_norm[j < shared ? j : extra_column];

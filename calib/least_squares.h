@@ -51,16 +51,17 @@ struct AxisFit {
   AxisVector coefficients;  // in the units of the system's columns
   AxisMatrix r_inverse;     // R^-1 in the same units: covariance = sigma^2 R^-1 R^-T
   double residual_sum_squares = 0.0;
-  double condition_number = 0.0;  // of the column-equilibrated design matrix (2-norm)
+  double condition_number = 0.0;  // of the column-equilibrated design (Frobenius norm)
 };
 
-// Smallest singular value relative to the largest below which the system is rank deficient.
+// A diagonal element of R below this times the largest, or a condition number above its
+// inverse, makes the system rank deficient.
 inline constexpr double kRankTolerance = 1e-10;
 
 // Solves both axes of `system` (one row per star, laid out as `layout`), destroying it.
 // kTooFewStars when rows < unknowns, kRankDeficient when a column is zero or the equilibrated
-// matrix is rank deficient to kRankTolerance, kIllConditioned when its condition number
-// exceeds max_condition_number.
+// matrix is rank deficient to kRankTolerance, kIllConditioned when its (Frobenius) condition
+// number exceeds max_condition_number.
 Status<CalibError> solve_two_axis_qr(Eigen::Ref<Eigen::MatrixXd> system, const SystemLayout& layout,
                                      double max_condition_number, AxisFit& fit_x, AxisFit& fit_y);
 

@@ -92,9 +92,14 @@ TEST(LeastSquares, AgreesWithColPivHouseholderQrAndLongDoubleNormalEquations) {
         EXPECT_LE((cov - want_cov).norm(), 1e-9 * want_cov.norm());
         EXPECT_NEAR(fit.residual_sum_squares, (a * want - b).squaredNorm(),
                     1e-9 * (a * want - b).squaredNorm());
-        EXPECT_NEAR(fit.condition_number,
-                    condition_number(a * a.colwise().norm().cwiseInverse().asDiagonal()),
-                    1e-6 * fit.condition_number);
+        // Frobenius condition number of the equilibrated design: ||A||_F = sqrt(p) (unit
+        // columns) times ||A^+||_F = sqrt(trace((A^T A)^-1)); at least the 2-norm one.
+        const Eigen::MatrixXd equilibrated = a * a.colwise().norm().cwiseInverse().asDiagonal();
+        const double cond_f =
+            std::sqrt(static_cast<double>(a.cols()) *
+                      (equilibrated.transpose() * equilibrated).inverse().trace());
+        EXPECT_NEAR(fit.condition_number, cond_f, 1e-9 * cond_f);
+        EXPECT_GE(fit.condition_number, condition_number(equilibrated) * (1.0 - 1e-12));
       }
     }
   }
@@ -118,7 +123,7 @@ TEST(LeastSquares, StaysAccurateWhereRawPixelNormalEquationsFail) {
     return v;
   };
   std::printf(
-      "width px | cond raw | cond raw^2 | cond scaled+equilibrated | corner error: "
+      "width px | cond raw | cond raw^2 | cond_F scaled+equilibrated | corner error: "
       "normal eq. raw px | in-place QR\n");
   for (const double width : {767.0, 300.0, 150.0, 80.0}) {
     std::mt19937_64 rng(5);
