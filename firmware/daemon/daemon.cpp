@@ -510,7 +510,7 @@ void Daemon::process_frame(const hal::FrameView& frame) {
       pipeline_.reset_tracking();
       if (!session_.active()) state_ = DaemonState::kLost;
     }
-    report(out);
+    if (output_due(utc_ns)) report(out);
     return;
   }
   consecutive_identification_failures_ = 0;
@@ -530,7 +530,7 @@ void Daemon::process_frame(const hal::FrameView& frame) {
     ++counters_.attitudes;
     if (!session_.active()) state_ = DaemonState::kTracking;
   }
-  report(out);
+  if (output_due(utc_ns)) report(out);
   if (session_.active()) feed_calibration(utc_ns, out.utc_seconds_of_day);
 }
 
@@ -649,6 +649,17 @@ calib::Optics Daemon::optics() const {
 }
 
 // ---------------------------------------------------------------------------- output
+
+bool Daemon::output_due(std::int64_t utc_unix_ns) {
+  // 5% below the period, so that frame-time jitter does not skip a due output.
+  const auto period_ns = static_cast<std::int64_t>(0.95e9 / settings_.rate_hz);
+  if (last_output_utc_ns_ && utc_unix_ns >= *last_output_utc_ns_ &&
+      utc_unix_ns - *last_output_utc_ns_ < period_ns) {
+    return false;
+  }
+  last_output_utc_ns_ = utc_unix_ns;
+  return true;
+}
 
 void Daemon::report(const protocol::AttitudeReport& report) {
   const protocol::OutputSelection& output = settings_.output;

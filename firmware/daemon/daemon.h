@@ -132,6 +132,8 @@ class Daemon {
   void load_active_calibration();
   calib::Optics optics() const;
 
+  // SET,RATE: true when a frame at this time is to be output (at most one a frame).
+  bool output_due(std::int64_t utc_unix_ns);
   void report(const protocol::AttitudeReport& report);
   void send(const protocol::SentenceResult& sentence);
   void nak(protocol::CommandId id, protocol::NakCode code);
@@ -165,6 +167,7 @@ class Daemon {
   bool serial_lost_ = false;
 
   std::optional<std::int64_t> utc_minus_monotonic_ns_;  // from GNSS ZDA / RMC
+  std::optional<std::int64_t> last_output_utc_ns_;
   std::array<InsSample, kInsHistory> ins_{};
   std::size_t ins_count_ = 0;
   std::size_t ins_next_ = 0;

@@ -25,6 +25,8 @@
 
 namespace {
 std::atomic<long> g_allocations{0};
+// Where the probe allocations go, so that the optimiser cannot elide them.
+void* volatile g_probe = nullptr;
 }  // namespace
 
 extern "C" {
@@ -136,9 +138,10 @@ TEST(DaemonHeap, NoAllocationAfterStartUp) {
               after_n - at_start, kFrames, 2 * kFrames, after_2n - after_n);
   // The counter sees the allocations of this binary and of the libraries linked into it.
   const long before_probe = g_allocations.load();
-  const auto probe = std::make_unique<std::array<char, 64>>();
-  void* raw = std::malloc(64);
-  std::free(raw);
+  g_probe = new char[64];
+  delete[] static_cast<char*>(g_probe);
+  g_probe = std::malloc(64);
+  std::free(g_probe);
   EXPECT_EQ(g_allocations.load() - before_probe, 2);
   EXPECT_EQ(after_n, at_start);
   EXPECT_EQ(after_2n, after_n);

@@ -367,5 +367,16 @@ TEST_F(DaemonTest, OutputsTheConfiguredSentencesEveryFrame) {
   EXPECT_EQ(daemon_->state(), DaemonState::kTracking);
 }
 
+TEST_F(DaemonTest, OutputRateThinsTheOutputByFrameTime) {
+  make_sim_daemon(sim_options(kSeedUtc, 0, 1.0));
+  send(site_commands() + nmea("PZEN,SET,RATE,0.5"));
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const auto att = lines_with(output(), "$PZEN,ATT");
+  ASSERT_EQ(att.size(), 2u);
+  EXPECT_EQ(att[0][2], "115339.343");
+  EXPECT_EQ(att[1][2], "115341.343");
+  EXPECT_EQ(daemon_->counters().attitudes, 4u);
+}
+
 }  // namespace
 }  // namespace zenith::firmware::daemon::test
