@@ -149,7 +149,7 @@ TEST(CatalogCommand, BadArgumentsAndBadFilesFailClearly) {
   const auto file = temp_path("corrupt.zcat");
   {
     std::ofstream out(file, std::ios::binary);
-    out << "ZCAT but not really a catalog, long enough to pass the size check of the header";
+    out << "Not a catalog at all, but long enough to pass the size check of the header.....";
   }
   const CliRun corrupt = zenith("catalog info --catalog " + file.string() + " 2>&1");
   EXPECT_EQ(corrupt.exit_code, 1);
