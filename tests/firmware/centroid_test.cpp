@@ -208,6 +208,15 @@ CentroidConfig config_for(const RenderParams& p) {
   return c;
 }
 
+// Renders one star and centroids the frame.
+void centroid_one_star(const RenderParams& p, const SceneStar& star, Frame& f,
+                       CentroidResult& result) {
+  Scene scene;
+  ASSERT_TRUE(scene.add(star));
+  render(p, scene, f);
+  ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), result).ok());
+}
+
 // Runs `frames` trailed frames of `stars` stars and checks the acceptance criteria.
 Score run_trailed_frames(std::uint8_t bits, double gain, double bias, double snr_max, int frames) {
   Score score;
@@ -281,13 +290,10 @@ TEST(Centroid, NoiselessTrailedStarsHaveNoSystematicError) {
 
 TEST(Centroid, ReportsCentredCoordinatesAndSnr) {
   const RenderParams p = small_params(16, 2.0, 300.0, 5);
-  Scene scene;
   const double flux = flux_for_snr(p, 100.0, 0.0, 0.0);
-  ASSERT_TRUE(scene.add({100.3, 80.7, 0.0, 0.0, flux}));
   Frame f;
-  render(p, scene, f);
   CentroidResult result;
-  ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), result).ok());
+  centroid_one_star(p, {100.3, 80.7, 0.0, 0.0, flux}, f, result);
   ASSERT_EQ(result.stars.size(), 1u);
   const Centroid& c = result.stars[0];
   EXPECT_DOUBLE_EQ(c.x_px, c.col_px - 127.5);
@@ -355,13 +361,10 @@ TEST(Centroid, EightBitSaturationAtTheLargestCode) {
 
 TEST(Centroid, HotPixelOnAStarIsLeftOutOfItsCentroid) {
   const RenderParams p = small_params(16, 1.0, 100.0, 13);
-  Scene scene;
   const double flux = flux_for_snr(p, 100.0, 1.0, 0.5);
-  ASSERT_TRUE(scene.add({100.2, 100.4, 1.0, 0.5, flux}));
   Frame f;
-  render(p, scene, f);
   CentroidResult clean;
-  ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), clean).ok());
+  centroid_one_star(p, {100.2, 100.4, 1.0, 0.5, flux}, f, clean);
   ASSERT_EQ(clean.stars.size(), 1u);
   // A hot pixel of 1500 e- two pixels right of the star (on its wing) and one on its peak: left
   // in, the first alone would pull the centroid by about 0.2 px.

@@ -89,6 +89,19 @@ PixelStats pixel_stats(const Rendered& r, const RenderParams& p) {
   return st;
 }
 
+// Statistics of a noisy, starless 256 x 256 frame.
+PixelStats flat_field_stats(double background_e, double read_noise_e, double gain_e_per_adu,
+                            double bias_adu) {
+  RenderParams p;
+  p.width_px = 256;
+  p.height_px = 256;
+  p.background_e = background_e;
+  p.read_noise_e = read_noise_e;
+  p.gain_e_per_adu = gain_e_per_adu;
+  p.bias_adu = bias_adu;
+  return pixel_stats(render(p, Scene{}), p);
+}
+
 TEST(SkyRender, NoiselessStarKeepsItsFluxAndCentre) {
   const RenderParams p = small_params();
   Scene scene;
@@ -144,15 +157,7 @@ TEST(SkyRender, SameSeedSameFrameOtherSeedOtherFrame) {
 }
 
 TEST(SkyRender, NoiseHasPoissonPlusReadVariance) {
-  RenderParams p;
-  p.width_px = 256;
-  p.height_px = 256;
-  p.background_e = 400.0;
-  p.read_noise_e = 6.0;
-  p.gain_e_per_adu = 2.0;
-  p.bias_adu = 500.0;
-  const Rendered r = render(p, Scene{});
-  const PixelStats st = pixel_stats(r, p);
+  const PixelStats st = flat_field_stats(400.0, 6.0, 2.0, 500.0);
   // Expected: bias + 400/2 = 700 ADU; variance (400 + 36)/4 + 1/12 (rounding) = 109.08 ADU^2.
   // Standard errors for 65536 pixels: mean 0.04 ADU, variance sqrt(2/n) = 0.55%; allow ~5 sigma.
   EXPECT_NEAR(st.mean, 700.0, 0.2);
@@ -161,14 +166,7 @@ TEST(SkyRender, NoiseHasPoissonPlusReadVariance) {
 
 TEST(SkyRender, PoissonStatisticsForSmallMeans) {
   // Small means take the inversion branch of the Poisson generator.
-  RenderParams p;
-  p.width_px = 256;
-  p.height_px = 256;
-  p.background_e = 3.0;
-  p.read_noise_e = 0.0;
-  p.bias_adu = 0.0;
-  const Rendered r = render(p, Scene{});
-  const PixelStats st = pixel_stats(r, p);
+  const PixelStats st = flat_field_stats(3.0, 0.0, 1.0, 0.0);
   // Standard error of the mean sqrt(3/n) = 0.0068; of the variance about 0.02.
   EXPECT_NEAR(st.mean, 3.0, 0.035);
   EXPECT_NEAR(st.variance, 3.0, 0.1);
