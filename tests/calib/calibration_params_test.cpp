@@ -119,9 +119,9 @@ TEST(CalibrationParams, AppliesTheSolutionToCentroids) {
                                    Eigen::Vector2d(383.5, -287.5)}) {
     const Eigen::Vector3d dir_base = params->base_from_measured(m);
     EXPECT_NEAR(dir_base.norm(), 1.0, 1e-15);
-    // 1e-4 px of the fit's representation bias is 1e-3 arcsec.
-    EXPECT_LT(std::acos(std::min(1.0, dir_base.dot(camera.base_from_measured(m)))) * 206264.8,
-              2e-3);
+    // 1e-4 px of the fit's representation bias is 1e-3 arcsec (the chord of two unit vectors,
+    // not acos of their dot product, which is 0.003" coarse near 1).
+    EXPECT_LT((dir_base - camera.base_from_measured(m)).norm() * 206264.8, 2e-3);
     EXPECT_TRUE(
         (params->reference_from_measured(m) - *reference_from_base(dir_base, params->optics))
             .norm() < 1e-9);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -341,7 +343,8 @@ TEST(Calibration, OutliersAreRejectedAndReported) {
   EXPECT_TRUE(s.residuals[17].rejected);
   EXPECT_EQ(s.residuals[5].star_id, stars[5].star_id);
   EXPECT_LT(s.quality.rms_px, 0.1);
-  EXPECT_LT(mapping_rms_error_px(s.params, camera), 0.05);
+  const double error_kept_px = mapping_rms_error_px(s.params, camera);
+  EXPECT_LT(error_kept_px, 3.0 * s.quality.max_corner_sigma_px);
 
   SolveOptions no_rejection = options_for(CalibrationModel::kFourteenParameter);
   no_rejection.max_rejection_passes = 0;
@@ -349,6 +352,7 @@ TEST(Calibration, OutliersAreRejectedAndReported) {
   EXPECT_EQ(solver.solution->quality.stars_rejected, 0u);
   EXPECT_GT(solver.solution->quality.rms_px, 0.3);
   EXPECT_TRUE(solver.solution->quality.has(InvalidReason::kRmsTooHigh));
+  EXPECT_GT(mapping_rms_error_px(solver.solution->params, camera), 3.0 * error_kept_px);
 }
 
 TEST(Calibration, ReportHasCovarianceCornerSigmaAndVerdict) {
@@ -362,8 +366,22 @@ TEST(Calibration, ReportHasCovarianceCornerSigmaAndVerdict) {
   EXPECT_NEAR(q.sigma_x_px, 0.05, 0.015);
   EXPECT_NEAR(q.sigma_y_px, 0.05, 0.015);
   EXPECT_TRUE(q.covariance.isApprox(q.covariance.transpose()));
-  // The c offset's standard error is about sigma / sqrt(n) (the centre is well covered).
-  EXPECT_NEAR(std::sqrt(q.covariance(2, 2)), 0.05 / std::sqrt(100.0), 0.004);
+  // The x-axis block is sigma_x^2 (A^T A)^-1 of the design in seed units (pixels), computed
+  // here independently from the kept stars.
+  Eigen::MatrixXd design(static_cast<Eigen::Index>(q.stars_used), 7);
+  Eigen::Index row = 0;
+  for (const StarResidual& r : solver.solution->residuals) {
+    if (r.rejected) continue;
+    const double x = r.measured_px.x(), y = r.measured_px.y();
+    design.row(row++) << x, y, 1.0, x * x, x * y, y * y, x * (x * x + y * y);
+  }
+  const Eigen::MatrixXd want =
+      q.sigma_x_px * q.sigma_x_px * (design.transpose() * design).inverse();
+  EXPECT_LE((q.covariance.topLeftCorner(7, 7) - want)
+                .cwiseQuotient(want.cwiseAbs())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-6);
   EXPECT_GT(q.max_corner_sigma_px, 0.0);
   EXPECT_LT(q.max_corner_sigma_px, 0.1);
   for (const Eigen::Vector2d& s : q.corner_sigma_px) EXPECT_GT(s.minCoeff(), 0.0);
