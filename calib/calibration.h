@@ -162,7 +162,7 @@ struct CalibrationSolution {
   AxisMatrix r_inverse_x, r_inverse_y;
 };
 
-// Scratch memory of the solver (about 250 kB); reuse one object for every solve.
+// Scratch memory of the solver (302 kB on 64-bit); reuse one object for every solve.
 struct CalibrationWorkspace {
   SystemStorage system;
   std::array<Eigen::Vector2d, kMaxCalibrationStars> reference_px;
