@@ -32,10 +32,11 @@ add_library(zenith_common INTERFACE)
 target_compile_options(zenith_common INTERFACE
   -Wall -Wextra -Wshadow -Wdouble-promotion -Werror)
 # GCC 12 reports -Wmaybe-uninitialized false positives inside Eigen's inlined evaluators at -O2/-O3
-# (seen on the armhf build), and on ARM notes an ABI change of GCC 7.1 for every span argument.
-# Neither points at our code; both would break -Werror builds.
+# (seen on the armhf build), -Wrestrict false positives inside libstdc++'s std::string at -O3
+# (GCC bug 105329, seen on the aarch64 build), and on ARM notes an ABI change of GCC 7.1 for
+# every span argument. None points at our code; all would break -Werror builds.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(zenith_common INTERFACE -Wno-maybe-uninitialized -Wno-psabi)
+  target_compile_options(zenith_common INTERFACE -Wno-maybe-uninitialized -Wno-restrict -Wno-psabi)
 endif()
 target_include_directories(zenith_common INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(zenith_common INTERFACE EIGEN_RUNTIME_NO_MALLOC)
