@@ -7,7 +7,7 @@ target_link_libraries(zenith_firmware PUBLIC zenith_hal_frame_file)
 
 add_executable(zenithd main.cpp)
 target_link_libraries(zenithd PRIVATE zenith_core_flags zenith_common zenith_firmware
-  zenith_hal_replay zenith_hal_sim zenith_hal_v4l2 zenith_hal_flash_file zenith_hal_flash_mtd
+  zenith_hal_replay zenith_hal_sim zenith_hal_usb zenith_hal_v4l2 zenith_hal_flash_file zenith_hal_flash_mtd
   zenith_hal_serial_termios zenith_hal_clock_monotonic)
 # In bin/ beside share/zenith/ of the build tree, as after installation: the default catalog is
 # found at ../share/zenith/stars.zcat from the program in both.

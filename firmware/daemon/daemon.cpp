@@ -311,6 +311,8 @@ void Daemon::nak(protocol::CommandId id, protocol::NakCode code) {
 }
 
 void Daemon::handle_command(const protocol::Sentence& sentence) {
+  // Our own output sentences echoed back by the line are not commands: never answer them.
+  if (protocol::is_device_output(sentence)) return;
   ++counters_.commands;
   const auto parsed = protocol::parse_command(sentence);
   if (!parsed.ok()) {

@@ -20,6 +20,7 @@
 #include "firmware/sim/sky_scene_provider.h"
 #include "hal/camera/replay/replay_camera.h"
 #include "hal/camera/sim/sim_camera.h"
+#include "hal/camera/usb/usb_camera.h"
 #include "hal/camera/v4l2/v4l2_camera.h"
 #include "hal/camera_spec.h"
 #include "hal/clock/monotonic/monotonic_clock.h"
@@ -182,9 +183,13 @@ bool make_camera(std::string_view text, const catalog::CatalogView& catalog,
       backend.camera = std::make_unique<hal::V4l2Camera>(config);
       return true;
     }
-    case hal::CameraKind::kUsb:
-      std::fprintf(stderr, "zenithd: the usb camera backend is not part of this build\n");
-      return false;
+    case hal::CameraKind::kUsb: {
+      hal::UsbCameraConfig config;
+      config.vendor_id = spec.usb_vendor_id;
+      config.product_id = spec.usb_product_id;
+      backend.camera = std::make_unique<hal::UsbCamera>(config);
+      return true;
+    }
   }
   return false;
 }

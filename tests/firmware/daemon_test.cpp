@@ -353,6 +353,21 @@ TEST_F(DaemonTest, MalformedAndRandomInputNeverChangesSettingsOrState) {
   EXPECT_TRUE(lines_with(out, "$PZEN,ACK,CAL.FACTORY").empty()) << out;
 }
 
+// A line that echoes the daemon's own output back must not start a NAK loop.
+TEST_F(DaemonTest, EchoedOwnOutputIsIgnored) {
+  make_sim_daemon(sim_options(kSeedUtc, 0, 1.0));
+  send(site_commands());
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const std::string first = output();
+  const auto att = lines_with(first, "$PZEN,ATT");
+  ASSERT_FALSE(att.empty()) << first;
+  const std::uint64_t naks = daemon_->counters().naks;
+  send(first);
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  EXPECT_EQ(daemon_->counters().naks, naks);
+  EXPECT_TRUE(lines_with(output(), "$PZEN,NAK").empty());
+}
+
 TEST_F(DaemonTest, OutputsTheConfiguredSentencesEveryFrame) {
   make_sim_daemon(sim_options(kSeedUtc, 0, 1.0));
   send(site_commands() + nmea("PZEN,SET,OUTPUT,ATT,HDT,THS,PASHR"));
