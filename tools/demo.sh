@@ -31,7 +31,7 @@ done
 echo "== 2. factory calibration (14-parameter model, all four frames)"
 "$zenith" calibrate "${frames[@]}" "${weather[@]}" -o "$out/factory.zcal" --json \
   > "$out/factory.json"
-python3 - "$out/factory.json" <<'PY'
+python3 - "$out/factory.json" "$out/zenith0.truth.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
 p = r["params"]
@@ -42,6 +42,11 @@ print("  " + "  ".join(f"{k}={p[k]:.4g}" for k in ("k14", "k15", "k16", "k17", "
 print(f"theta1 {r['theta1_deg']:.4f} deg  theta2 {r['theta2_deg']:.4f} deg  m {r['m']:.6f}  n {r['n']:.6f}")
 print(f"residual RMS: RA {r['residual_rms_arcsec']['ra']:.3f}\"  Dec {r['residual_rms_arcsec']['dec']:.3f}\"   "
       f"x {r['residual_rms_px']['x']:.3f} px  y {r['residual_rms_px']['y']:.3f} px")
+t = json.load(open(sys.argv[2]))["camera"]
+nominal_x, nominal_y = 160 / (6.4672 / 768), 160 / (4.8306 / 576)
+print(f"simulator truth: camera turned {t['boresight_rotation_deg']} deg about its boresight "
+      f"(theta), tilted {t['tilt_x_deg']}/{t['tilt_y_deg']} deg (c, f), focal length x{t['focal_length_x_px'] / nominal_x:.4f} "
+      f"/ x{t['focal_length_y_px'] / nominal_y:.4f} (m, n = the inverse), radial k1 {t['k1']}")
 PY
 
 echo "== 3. attitude of the calibrated sensor on a base at heading 37, pitch 2, roll -1.5 deg"
