@@ -103,7 +103,8 @@ void run_build(const BuildArgs& args) {
 void run_info(const InfoArgs& args) {
   const auto path = catalog_path(args.catalog);
   const MappedFile file(path);
-  const catalog::CatalogInfo& info = open_catalog(file, path).info();
+  const catalog::CatalogView view = open_catalog(file, path);
+  const catalog::CatalogInfo& info = view.info();
   const nlohmann::json out = {
       {"path", path.string()},
       {"version", info.version},
