@@ -17,6 +17,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -72,8 +73,17 @@ void expect_base_attitude(const std::vector<std::string>& a, std::uint32_t seque
   EXPECT_LT(std::abs(dh), 45.0);
 }
 
+// Under qemu-user a forked copy of this (emulated) test binary spins instead of exec'ing the
+// emulator with zenithd (seen on the aarch64 build), so the process-level tests run on the host
+// only; under qemu the daemon's logic is tested in process (daemon_test.cpp, daemon_heap_tests).
+bool cross_built() { return !std::string_view(ZENITHD_EMULATOR).empty(); }
+
 class DaemonProcessTest : public ::testing::Test {
  protected:
+  void SetUp() override {
+    if (cross_built()) GTEST_SKIP() << "process tests do not run under qemu-user";
+  }
+
   static void SetUpTestSuite() {
     dir_ = std::filesystem::temp_directory_path() / ("zenithd_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
@@ -141,6 +151,7 @@ class FactoryCalibrated : public DaemonProcessTest {
  protected:
   static void SetUpTestSuite() {
     DaemonProcessTest::SetUpTestSuite();
+    if (cross_built()) return;
     flash_ = path("factory.flash");
     const ProcessResult set =
         run({"--flash", "file:" + flash_, "--set-maintenance-code", kCode}, "", "set_code");
