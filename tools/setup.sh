@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package that the build, the tests and the demo need.
 # Idempotent: safe to run again; it only adds what is missing.
+#   tools/setup.sh            build, tests, demo, cross and Cortex-M7 targets
+#   tools/setup.sh --compare  also the peers of tools/compare.sh (SEP, astrometry.net + index)
 set -euo pipefail
 
 if [ "$(id -u)" -ne 0 ]; then
@@ -16,6 +18,12 @@ host_packages=(
   libcli11-dev nlohmann-json3-dev libcfitsio-dev umockdev libumockdev-dev
   stellarium-data
   python3 python3-numpy python3-astropy python3-erfa
+  chromium
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib
+)
+compare_packages=(
+  python3-sep python3-scipy astrometry.net
+  astrometry-data-tycho2-08 astrometry-data-tycho2-09 astrometry-data-tycho2-10-19
 )
 cross_packages=(
   crossbuild-essential-arm64 qemu-user
@@ -26,8 +34,15 @@ cross_packages=(
   libgtest-dev:armhf libgmock-dev:armhf libcfitsio-dev:armhf
 )
 
+wanted=("${host_packages[@]}" "${cross_packages[@]}")
+case "${1:-}" in
+  "") ;;
+  --compare) wanted+=("${compare_packages[@]}") ;;
+  *) echo "usage: tools/setup.sh [--compare]" >&2; exit 2 ;;
+esac
+
 missing=()
-for p in "${host_packages[@]}" "${cross_packages[@]}"; do
+for p in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
