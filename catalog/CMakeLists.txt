@@ -8,3 +8,4 @@ target_sources(zenith_catalog PRIVATE
 zenith_core_library(zenith_catalog)
 target_link_libraries(zenith_catalog PUBLIC zenith_calib PkgConfig::ERFA)
 add_subdirectory(identification)
+add_subdirectory(lost_in_space)
