@@ -1,3 +1,4 @@
 # Host programs. They may use exceptions and the ordinary standard library.
 add_subdirectory(catalog_builder)
+add_subdirectory(pattern_builder)
 add_subdirectory(zenith)

@@ -115,9 +115,33 @@ class LostInSpaceSolver {
                                  LostInSpaceResult& out);
 
  private:
+  // The brightest detections' directions at nominal focal length, and what a pattern of four of
+  // them looks like.
+  struct DetectedPattern;
+  struct Hypothesis;
+
+  std::size_t rank_detections(std::span<const Detection> detections);
+  // Looks up one detected pattern; returns true when a hypothesis verified (out filled) and
+  // sets `stop` when the deadline or the budget ends the search.
+  bool try_pattern(const DetectedPattern& pattern, const SolveDeadline& deadline,
+                   LostInSpaceResult& out, Status<LostInSpaceError>& stop);
+  bool verify(const Hypothesis& hypothesis, LostInSpaceResult& out);
+
   const CatalogView& catalog_;
   const PatternDatabaseView& database_;
   LostInSpaceConfig config_{};
+  StarIdentifier verifier_;
+
+  // Per solve.
+  std::span<const Detection> detections_;
+  IdentificationCamera camera_{};
+  std::size_t detections_used_ = 0;
+  std::size_t hypotheses_ = 0;
+  std::array<std::uint16_t, kMaxDetections> by_flux_{};
+  std::array<Eigen::Vector3d, kMaxLostInSpacePatternDetections> pattern_dirs_cam_{};
+  std::array<CatalogStar, kMaxCandidates> cone_{};
+  std::array<CatalogCandidate, kMaxCandidates> candidates_{};
+  Identification verified_{};
 };
 
 }  // namespace zenith::catalog

@@ -38,7 +38,8 @@ struct PatternDatabaseInfo {
   std::uint32_t pattern_count = 0;   // 4-star patterns
   std::uint32_t bucket_count = 0;    // hash buckets of the pattern index (a power of two)
   std::uint32_t ratio_bins = 0;      // quantisation of each edge ratio in [0, 1]
-  double max_edge_rad = 0.0;         // longest pattern edge the builder allowed
+  double max_edge_rad = 0.0;         // longest edge of a pattern, at most
+  double min_edge_rad = 0.0;         // longest edge of a pattern, at least
   double cell_radius_rad = 0.0;      // radius of the sky cells patterns were drawn from
   std::uint32_t stars_per_cell = 0;  // brightest stars of a cell that form its patterns
   // The catalog the database was built from: its payload CRC and star count. Pattern stars

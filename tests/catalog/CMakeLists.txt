@@ -8,12 +8,18 @@ if(catalog_test_sources)
     add_subdirectory(${PROJECT_SOURCE_DIR}/tools/catalog_builder
       ${CMAKE_BINARY_DIR}/tools/catalog_builder)
   endif()
+  if(NOT TARGET zenith_patterns_default)
+    add_subdirectory(${PROJECT_SOURCE_DIR}/tools/pattern_builder
+      ${CMAKE_BINARY_DIR}/tools/pattern_builder)
+  endif()
   zenith_add_test_binary(catalog_tests SOURCES ${catalog_test_sources}
-    LIBS zenith_catalog zenith_catalog_builder)
-  add_dependencies(catalog_tests zenith_catalog_default)
+    LIBS zenith_catalog zenith_catalog_builder zenith_pattern_builder)
+  add_dependencies(catalog_tests zenith_catalog_default zenith_patterns_default)
   get_target_property(zenith_default_catalog zenith_catalog_default ZENITH_CATALOG_FILE)
+  get_target_property(zenith_default_patterns zenith_patterns_default ZENITH_PATTERN_FILE)
   target_compile_definitions(catalog_tests PRIVATE
     ZENITH_DEFAULT_CATALOG="${zenith_default_catalog}"
+    ZENITH_DEFAULT_PATTERNS="${zenith_default_patterns}"
     ZENITH_STELLARIUM_DIR="${ZENITH_STELLARIUM_DIR}"
     ZENITH_CATALOG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 endif()
