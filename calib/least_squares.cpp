@@ -6,17 +6,30 @@
 namespace zenith::calib {
 namespace {
 
-// Applies the reflector that zeroes column `k` below row `row` to the columns in [first, last).
+// Applies H = I - tau [1; v] [1; v]^T, v the essential part of the reflector stored in column
+// `k` below row `row`, to rows row.. of the columns in [first, last): a dot product and an
+// update per column. Eigen's applyHouseholderOnTheLeft evaluates tau * v into a temporary
+// (alloca on Linux, the heap on bare metal); this needs no memory.
+void apply_reflector(Eigen::Ref<Eigen::MatrixXd>& system, int k, int row, double tau, int first,
+                     int last) {
+  const int n = static_cast<int>(system.rows()) - row - 1;
+  const auto v = system.col(k).segment(row + 1, n);
+  for (int j = first; j < last; ++j) {
+    auto column = system.col(j).segment(row, n + 1);
+    const double s = tau * (column(0) + v.dot(column.tail(n)));
+    column(0) -= s;
+    column.tail(n) -= s * v;
+  }
+}
+
+// Makes the reflector that zeroes column `k` below row `row` and applies it to the columns in
+// [first, last).
 void reflect(Eigen::Ref<Eigen::MatrixXd>& system, int k, int row, int first, int last,
-             std::array<double, kMaxSystemColumns>& workspace, double& diagonal) {
+             double& diagonal) {
   const int m = static_cast<int>(system.rows());
   double tau = 0.0;
   system.col(k).segment(row, m - row).makeHouseholderInPlace(tau, diagonal);
-  if (last > first) {
-    system.block(row, first, m - row, last - first)
-        .applyHouseholderOnTheLeft(system.col(k).segment(row + 1, m - row - 1), tau,
-                                   workspace.data());
-  }
+  apply_reflector(system, k, row, tau, first, last);
 }
 
 // Finishes one axis from the factorised system: R (with `extra_column` as its last column, or
@@ -84,10 +97,9 @@ Status<CalibError> solve_two_axis_qr(Eigen::Ref<Eigen::MatrixXd> system, const S
   }
 
   // The shared columns once for both axes, then each axis's own last column.
-  std::array<double, kMaxSystemColumns> workspace{};
   std::array<double, kMaxSystemColumns> shared_diagonal{};
   for (int k = 0; k < shared; ++k) {
-    reflect(system, k, k, k + 1, total, workspace, shared_diagonal[k]);
+    reflect(system, k, k, k + 1, total, shared_diagonal[k]);
   }
   double diagonal_x = 0.0, diagonal_y = 0.0;
   if (layout.axis_columns) {
@@ -95,17 +107,8 @@ Status<CalibError> solve_two_axis_qr(Eigen::Ref<Eigen::MatrixXd> system, const S
     const int rhs_y = layout.rhs_y_column();
     if (m <= shared) return CalibError::kTooFewStars;
     // Only the matching right-hand side sees each axis's reflector.
-    double tau = 0.0;
-    system.col(shared).segment(shared, m - shared).makeHouseholderInPlace(tau, diagonal_x);
-    system.col(rhs_x)
-        .segment(shared, m - shared)
-        .applyHouseholderOnTheLeft(system.col(shared).segment(shared + 1, m - shared - 1), tau,
-                                   workspace.data());
-    system.col(shared + 1).segment(shared, m - shared).makeHouseholderInPlace(tau, diagonal_y);
-    system.col(rhs_y)
-        .segment(shared, m - shared)
-        .applyHouseholderOnTheLeft(system.col(shared + 1).segment(shared + 1, m - shared - 1), tau,
-                                   workspace.data());
+    reflect(system, shared, shared, rhs_x, rhs_x + 1, diagonal_x);
+    reflect(system, shared + 1, shared, rhs_y, rhs_y + 1, diagonal_y);
   }
   const int extra_x = layout.axis_columns ? shared : -1;
   const int extra_y = layout.axis_columns ? shared + 1 : -1;
