@@ -128,7 +128,10 @@ Status<LostInSpaceError> LostInSpaceSolver::solve(std::span<const Detection> det
   detections_ = detections;
   camera_ = camera;
   hypotheses_ = 0;
+  out.patterns_tried = 0;
+  out.hypotheses_tested = 0;
   detections_used_ = rank_detections(detections);
+  out.detections_used = detections_used_;
   if (detections_used_ < config_.min_matches) return LostInSpaceError::kTooFewDetections;
 
   const std::size_t k = std::min(config_.pattern_detections, detections_used_);
@@ -140,7 +143,6 @@ Status<LostInSpaceError> LostInSpaceSolver::solve(std::span<const Detection> det
   const double ft = config_.focal_tolerance;
   const double min_chord = 2.0 * std::sin(0.5 * db.min_edge_rad);
   const double max_chord = 2.0 * std::sin(0.5 * db.max_edge_rad);
-  std::size_t patterns_tried = 0;
   Status<LostInSpaceError> stop = LostInSpaceError::kInsufficientEvidence;
   // Brightest combinations first: all patterns of the d + 1 brightest before the next one.
   DetectedPattern pattern;
@@ -163,11 +165,10 @@ Status<LostInSpaceError> LostInSpaceSolver::solve(std::span<const Detection> det
             pattern.ratio_tolerance[r] =
                 pattern.chord_tolerance * (1.0 + pattern.geometry.ratios[r]) / largest;
           }
-          ++patterns_tried;
-          out.patterns_tried = patterns_tried;
-          if (try_pattern(pattern, deadline, out, stop)) {
-            return Status<LostInSpaceError>::success();
-          }
+          ++out.patterns_tried;
+          const bool verified = try_pattern(pattern, deadline, out, stop);
+          out.hypotheses_tested = hypotheses_;
+          if (verified) return Status<LostInSpaceError>::success();
           if (stop.error() != LostInSpaceError::kInsufficientEvidence) return stop;
         }
       }

@@ -61,7 +61,7 @@ struct LostInSpaceConfig {
   // Largest error of a detected pattern's edge, for the ratio lookup and the geometry check.
   double pattern_tolerance_px = 1.5;
   // Brightest detections that form patterns (<= kMaxLostInSpacePatternDetections).
-  std::size_t pattern_detections = 16;
+  std::size_t pattern_detections = 24;
   std::size_t min_matches = 8;  // the four pattern stars included
   double max_false_match_probability = 1e-6;
   std::size_t max_hypotheses = 100000;  // attitude hypotheses verified, at most
@@ -76,7 +76,8 @@ struct LostInSpaceMatch {
   double residual_px = 0.0;  // |measured - predicted| after the final fit
 };
 
-// The outcome of a successful solve.
+// The outcome of a successful solve. After a failed one only the counters (patterns_tried,
+// hypotheses_tested, detections_used) are meaningful: they tell how far the search went.
 struct LostInSpaceResult {
   zenith::FixedVector<LostInSpaceMatch, kMaxDetections> matches;
   // Rotation cam <- ICRS (catalog places at the catalog epoch, no aberration): row 2 is the

@@ -138,6 +138,10 @@ LisStats LostInSpace::run(int frames, std::uint64_t seed, const Eigen::Vector3d*
             .count());
     if (!status) {
       ++stats.refused;
+      std::printf(
+          "%s frame %d refused: %s; %zu detections (%zu real), %zu patterns, %zu hypotheses\n",
+          label, f, std::string(to_string(status.error())).c_str(), frame.detections.size(),
+          frame.real_stars, out->patterns_tried, out->hypotheses_tested);
       continue;
     }
     Identification as_sim;
