@@ -108,3 +108,8 @@ endif()
 if(ZENITH_BUILD_TESTS OR ZENITH_BUILD_BENCHMARKS)
   add_subdirectory(tests)
 endif()
+# Bare metal: the Cortex-M7 link check of the core (tests/build_checks/cortex_m7/).
+if(ZENITH_CORE_ONLY AND CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  enable_testing()
+  add_subdirectory(tests/build_checks/cortex_m7)
+endif()
