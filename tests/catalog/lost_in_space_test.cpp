@@ -192,5 +192,91 @@ TEST_F(LostInSpace, IdentifiesTheGalacticPoles) {
   EXPECT_GE(n.identified + s.identified, (2 * frames * 95 + 99) / 100);
 }
 
+TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {
+  // Frames of a uniform random star field with the sky's magnitude distribution (right density,
+  // wrong stars), and frames of detections scattered uniformly with random brightness.
+  std::mt19937_64 rng(94);
+  const int frames = frame_count(100) / 2;
+  const testing::FrameSpec spec = lost_in_space_spec();
+  int accepted = 0;
+  std::vector<double> solve_ms;
+  for (int f = 0; f < 2 * frames; ++f) {
+    std::vector<Detection> detections;
+    if (f < frames) {
+      detections = testing::make_frame(testing::uniform_star_field(rng()), spec, camera,
+                                       IdentifierConfig{}, rng)
+                       .detections;
+    } else {
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const int n = 20 + static_cast<int>(60 * u(rng));
+      for (int i = 0; i < n; ++i) {
+        detections.push_back({(u(rng) - 0.5) * (camera.width_px - 1),
+                              (u(rng) - 0.5) * (camera.height_px - 1), u(rng)});
+      }
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const auto status = solver->solve(detections, camera, SolveDeadline{}, *out);
+    solve_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+            .count());
+    if (status) {
+      ++accepted;
+      continue;
+    }
+    EXPECT_EQ(status.error(), LostInSpaceError::kInsufficientEvidence);
+  }
+  std::sort(solve_ms.begin(), solve_ms.end());
+  std::printf("not the sky: %d frames, %d accepted; refusal median %.1f ms, max %.1f ms\n",
+              2 * frames, accepted, solve_ms[solve_ms.size() / 2], solve_ms.back());
+  EXPECT_EQ(accepted, 0);
+}
+
+TEST_F(LostInSpace, ReportsBadInputMismatchFewStarsAndDeadline) {
+  std::mt19937_64 rng(95);
+  const testing::SyntheticFrame frame = testing::make_frame(
+      testing::catalog_star_field(catalog), lost_in_space_spec(), camera, IdentifierConfig{}, rng);
+  ASSERT_TRUE(solver->solve(frame.detections, camera, SolveDeadline{}, *out).ok());
+  EXPECT_GE(out->match_count(), config.min_matches);
+  EXPECT_LE(out->log10_false_match_probability, -6.0);
+
+  IdentificationCamera bad_camera = camera;
+  bad_camera.focal_x_px = 0.0;
+  EXPECT_EQ(solver->solve(frame.detections, bad_camera, SolveDeadline{}, *out).error(),
+            LostInSpaceError::kBadInput);
+  LostInSpaceConfig bad_config;
+  bad_config.pattern_detections = kMaxLostInSpacePatternDetections + 1;
+  EXPECT_FALSE(bad_config.valid());
+  EXPECT_EQ(LostInSpaceSolver(catalog, database, bad_config)
+                .solve(frame.detections, camera, SolveDeadline{}, *out)
+                .error(),
+            LostInSpaceError::kBadInput);
+
+  const PatternDatabaseView empty;
+  EXPECT_EQ(LostInSpaceSolver(catalog, empty).solve(frame.detections, camera, {}, *out).error(),
+            LostInSpaceError::kDatabaseMismatch);
+  const CatalogView other_catalog;
+  EXPECT_EQ(
+      LostInSpaceSolver(other_catalog, database).solve(frame.detections, camera, {}, *out).error(),
+      LostInSpaceError::kDatabaseMismatch);
+
+  const std::vector<Detection> few(frame.detections.begin(), frame.detections.begin() + 5);
+  EXPECT_EQ(solver->solve(few, camera, SolveDeadline{}, *out).error(),
+            LostInSpaceError::kTooFewDetections);
+
+  const auto passed = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  EXPECT_EQ(solver->solve(frame.detections, camera, {steady_clock_passed, &passed}, *out).error(),
+            LostInSpaceError::kDeadline);
+}
+
+TEST_F(LostInSpace, SolvesWithoutEigenAllocation) {
+  std::mt19937_64 rng(96);
+  const testing::SyntheticFrame frame = testing::make_frame(
+      testing::catalog_star_field(catalog), lost_in_space_spec(), camera, IdentifierConfig{}, rng);
+  Eigen::internal::set_is_malloc_allowed(false);
+  const bool identified = solver->solve(frame.detections, camera, SolveDeadline{}, *out).ok();
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_TRUE(identified);
+}
+
 }  // namespace
 }  // namespace zenith::catalog

@@ -1,0 +1,231 @@
+// The pattern database format: a small database built by the builder from a small catalog files
+// every pattern where the solver's key finds it, names stars of that catalog, builds the same
+// bytes twice; the reader refuses every truncation, random byte flips, and structural damage
+// hidden behind recomputed CRCs. Under ASan this also shows the reader stays inside the image.
+// The default database the build made is checked against the default catalog.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <map>
+#include <optional>
+#include <random>
+
+#include "calib/crc32c.h"
+#include "catalog/catalog_format.h"
+#include "catalog/lost_in_space/pattern_database.h"
+#include "catalog/lost_in_space/pattern_format.h"
+#include "catalog_test_support.h"
+#include "tools/catalog_builder/catalog_builder.h"
+#include "tools/pattern_builder/pattern_builder.h"
+
+namespace zenith::catalog::test {
+namespace {
+
+namespace fmt = format;
+namespace pf = pattern_format;
+
+// 400 stars within 4 deg of one direction and a coarse lattice, so the database stays small
+// (a few kB) and every truncation can be tried.
+struct SmallDatabase {
+  std::vector<std::byte> catalog_image;
+  CatalogView catalog;
+  tools::PatternBuildOptions options;
+  std::vector<std::byte> image;
+};
+
+tools::PatternBuildOptions small_options() {
+  tools::PatternBuildOptions o;
+  o.cell_spacing_deg = 2.0;
+  o.cell_radius_deg = 1.5;
+  o.stars_per_cell = 5;
+  o.min_edge_deg = 0.2;
+  o.max_edge_deg = 3.0;
+  o.ratio_bins = 16;
+  return o;
+}
+
+const SmallDatabase& small_database() {
+  static const SmallDatabase db = [] {
+    SmallDatabase d;
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<tools::SourceStar> stars;
+    for (int i = 0; i < 400; ++i) {
+      tools::SourceStar s;
+      s.ra_rad = (40.0 + 8.0 * (u(rng) - 0.5)) * kRadPerDeg;
+      s.dec_rad = (20.0 + 8.0 * (u(rng) - 0.5)) * kRadPerDeg;
+      s.vmag = 4.0 + 6.0 * u(rng);
+      stars.push_back(s);
+    }
+    tools::BuildReport report;
+    d.catalog_image = tools::encode_catalog(stars, {}, 10.5, 6, report);
+    d.catalog = *CatalogView::open(d.catalog_image);
+    d.options = small_options();
+    tools::PatternBuildReport pattern_report;
+    d.image = tools::build_pattern_database(d.catalog, d.options, pattern_report);
+    return d;
+  }();
+  return db;
+}
+
+TEST(SmallPatternDatabase, FilesEveryPatternUnderItsKey) {
+  const SmallDatabase& d = small_database();
+  auto view = PatternDatabaseView::open(d.image);
+  ASSERT_TRUE(view.ok()) << to_string(view.error());
+  const PatternDatabaseInfo& info = view->info();
+  ASSERT_GT(info.pattern_count, 50u);
+  EXPECT_EQ(info.ratio_bins, d.options.ratio_bins);
+  EXPECT_EQ(info.stars_per_cell, d.options.stars_per_cell);
+  EXPECT_EQ(info.catalog_payload_crc32c, d.catalog.info().payload_crc32c);
+  EXPECT_EQ(info.catalog_star_count, d.catalog.size());
+  EXPECT_NEAR(info.max_edge_rad, d.options.max_edge_deg * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(info.min_edge_rad, d.options.min_edge_deg * kRadPerDeg, 1e-9);
+  EXPECT_NEAR(info.cell_radius_rad, d.options.cell_radius_deg * kRadPerDeg, 1e-9);
+  EXPECT_EQ(info.size_bytes, d.image.size());
+
+  // Pattern stars are the catalog's stars at float precision (a few mas).
+  for (std::uint32_t s = 0; s < info.star_count; ++s) {
+    const PatternStar star = view->star(s);
+    auto catalog_star = d.catalog.star(star.catalog_id);
+    ASSERT_TRUE(catalog_star.ok());
+    EXPECT_LT(
+        angle_rad(star.dir_icrs.cast<double>().normalized(), dir_icrs(*catalog_star)) * kMasPerRad,
+        30.0);
+  }
+  // The key the solver computes from a pattern's stars leads to the pattern's bucket, and the
+  // fingerprint matches; every pattern is within the edge limits.
+  const double max_chord = 2.0 * std::sin(0.5 * info.max_edge_rad);
+  const double min_chord = 2.0 * std::sin(0.5 * info.min_edge_rad);
+  for (std::uint32_t b = 0; b < info.bucket_count; ++b) {
+    const auto range = view->bucket(b);
+    for (std::uint32_t p = range.first; p < range.last; ++p) {
+      std::array<Eigen::Vector3d, 4> dirs;
+      const std::array<std::uint32_t, 4> stars = view->pattern(p);
+      for (int j = 0; j < 4; ++j) dirs[j] = view->star(stars[j]).dir_icrs.cast<double>();
+      const pf::PatternGeometry g = pf::geometry_of(pf::chords(dirs));
+      std::array<std::uint32_t, pf::kRatios> bins{};
+      for (int r = 0; r < pf::kRatios; ++r) bins[r] = pf::ratio_bin(g.ratios[r], info.ratio_bins);
+      const std::uint64_t hash = pf::hash_key(pf::pattern_key(bins));
+      EXPECT_EQ(pf::bucket_of(hash, info.bucket_count), b);
+      EXPECT_EQ(pf::fingerprint_of(hash), view->fingerprint(p));
+      EXPECT_LE(g.largest_chord(), max_chord * (1.0 + 1e-6));
+      EXPECT_GE(g.largest_chord(), min_chord * (1.0 - 1e-6));
+    }
+  }
+}
+
+TEST(SmallPatternDatabase, BuildIsDeterministic) {
+  const SmallDatabase& d = small_database();
+  tools::PatternBuildReport report;
+  EXPECT_EQ(tools::build_pattern_database(d.catalog, d.options, report), d.image);
+}
+
+TEST(SmallPatternDatabase, EveryTruncationIsRefused) {
+  const std::span<const std::byte> image(small_database().image);
+  for (std::size_t n = 0; n < image.size(); ++n) {
+    auto view = PatternDatabaseView::open(image.first(n));
+    ASSERT_FALSE(view.ok()) << n;
+    EXPECT_EQ(view.error(), n < pf::kHeaderSize ? PatternDatabaseError::kTooSmall
+                                                : PatternDatabaseError::kSizeMismatch)
+        << n;
+  }
+  std::vector<std::byte> longer(image.begin(), image.end());
+  longer.push_back(std::byte{0});
+  EXPECT_EQ(PatternDatabaseView::open(longer).error(), PatternDatabaseError::kSizeMismatch);
+}
+
+TEST(SmallPatternDatabase, EveryRandomByteFlipIsRefused) {
+  const std::vector<std::byte>& image = small_database().image;
+  std::mt19937 rng(23);
+  std::uniform_int_distribution<std::size_t> where(0, image.size() - 1);
+  std::uniform_int_distribution<int> bits(1, 255);
+  std::vector<std::byte> damaged = image;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const std::size_t at = where(rng);
+    damaged[at] ^= static_cast<std::byte>(bits(rng));
+    EXPECT_FALSE(PatternDatabaseView::open(damaged).ok()) << "flip at " << at;
+    damaged[at] = image[at];
+  }
+  EXPECT_TRUE(PatternDatabaseView::open(damaged).ok());
+}
+
+// Rewrites both CRCs after a change, so that only the structural checks can catch it.
+void reseal(std::vector<std::byte>& image) {
+  const std::span<const std::byte> all(image);
+  fmt::store_u32(image.data() + pf::kOffPayloadCrc, crc32c(all.subspan(pf::kHeaderSize)));
+  fmt::store_u32(image.data() + pf::kHeaderCrcOffset, crc32c(all.first(pf::kHeaderCrcOffset)));
+}
+
+TEST(SmallPatternDatabase, StructuralDamageBehindValidChecksumsIsRefused) {
+  const SmallDatabase& d = small_database();
+  const PatternDatabaseInfo info = PatternDatabaseView::open(d.image)->info();
+  const std::size_t stars_at = pf::kHeaderSize + (info.bucket_count + 1) * pf::kBucketEntrySize;
+  const std::size_t patterns_at = stars_at + info.star_count * pf::kStarSize;
+  auto damaged_with = [&](auto change) {
+    std::vector<std::byte> image = d.image;
+    change(image);
+    reseal(image);
+    auto result = PatternDatabaseView::open(image);
+    return result.ok() ? std::optional<PatternDatabaseError>() : std::optional(result.error());
+  };
+  // A bucket starting beyond the last pattern.
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_u32(im.data() + pf::kHeaderSize + pf::kBucketEntrySize,
+                             info.pattern_count + 1);
+            }),
+            PatternDatabaseError::kBadIndex);
+  // A pattern naming a star beyond the star table.
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_i24(im.data() + patterns_at + 9,
+                             static_cast<std::int32_t>(info.star_count));
+            }),
+            PatternDatabaseError::kBadRecord);
+  // A pattern whose stars are not in ascending order (a star repeated).
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              std::copy_n(im.data() + patterns_at, 3, im.data() + patterns_at + 3);
+            }),
+            PatternDatabaseError::kBadRecord);
+  // A star naming a catalog id the catalog does not have.
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_u32(im.data() + stars_at, info.catalog_star_count);
+            }),
+            PatternDatabaseError::kBadRecord);
+  // A star direction that is no unit vector.
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_u32(im.data() + stars_at + 4, std::bit_cast<std::uint32_t>(2.0f));
+            }),
+            PatternDatabaseError::kBadRecord);
+  // Header fields: a bucket count that is no power of two, a non-zero reserved byte, a version
+  // this reader does not know, an edge limit below the minimum.
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_u32(im.data() + pf::kOffBucketCount, info.bucket_count + 1);
+            }),
+            PatternDatabaseError::kBadHeader);
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) { im[pf::kOffReserved] = std::byte{1}; }),
+            PatternDatabaseError::kBadHeader);
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_u16(im.data() + pf::kOffVersion, pf::kVersion + 1);
+            }),
+            PatternDatabaseError::kBadVersion);
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) {
+              fmt::store_u32(im.data() + pf::kOffMaxEdge, 0);
+            }),
+            PatternDatabaseError::kBadHeader);
+  // Not a pattern database at all: the catalog image.
+  EXPECT_EQ(PatternDatabaseView::open(d.catalog_image).error(), PatternDatabaseError::kBadMagic);
+}
+
+TEST(DefaultPatternDatabase, BelongsToTheDefaultCatalog) {
+  const std::vector<std::byte> image = read_file(ZENITH_DEFAULT_PATTERNS);
+  auto view = PatternDatabaseView::open(image);
+  ASSERT_TRUE(view.ok()) << to_string(view.error());
+  const CatalogView catalog = default_catalog();
+  EXPECT_EQ(view->info().catalog_payload_crc32c, catalog.info().payload_crc32c);
+  EXPECT_EQ(view->info().catalog_star_count, catalog.size());
+  EXPECT_LE(view->info().size_bytes, std::size_t{64} << 20);  // the size target
+  EXPECT_GT(view->info().pattern_count, 1000000u);
+}
+
+}  // namespace
+}  // namespace zenith::catalog::test
