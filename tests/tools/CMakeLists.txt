@@ -10,3 +10,9 @@ endif()
 add_test(NAME tools.cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_end_to_end.sh $<TARGET_FILE:zenith>)
 set_tests_properties(tools.cli_end_to_end PROPERTIES TIMEOUT 900)
+# The calibration report rendered by headless Chromium (exit 77: chromium absent, skipped). Its
+# report.html and report.png stay in report_chromium/ of the build tree for a person to look at.
+add_test(NAME tools.report_chromium
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_chromium.sh $<TARGET_FILE:zenith>
+    ${CMAKE_CURRENT_BINARY_DIR}/report_chromium)
+set_tests_properties(tools.report_chromium PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)

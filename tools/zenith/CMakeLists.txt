@@ -3,14 +3,23 @@
 add_executable(zenith
   attitude_command.cpp
   calibrate_command.cpp
+  calibration_json.cpp
   catalog_command.cpp
   cli_support.cpp
   simulate_command.cpp
   main.cpp
   mapped_file.cpp
+  progress_line.cpp
+  report/calibration_comparison.cpp
+  report/calibration_report.cpp
+  report/frame_image.cpp
+  report/html_text.cpp
+  report/report_command.cpp
+  report/report_sections.cpp
+  report/svg_figures.cpp
 )
 target_link_libraries(zenith PRIVATE zenith_common zenith_catalog zenith_catalog_builder
-  zenith_firmware zenith_hal_frame_file zenith_hal_sim
+  zenith_firmware zenith_hal_frame_file zenith_hal_sim zenith_version
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 # Built into bin/ so that ../share/zenith/stars.zcat finds the default catalog in the build tree
 # exactly as in the installed tree.

@@ -1,23 +1,27 @@
 // `zenith calibrate FRAME...`: the zenith-observation calibration from one or more frames —
 // centroids, identification, observed places, the joint 6- or 14-parameter solution, its
-// quality and verdict; writes the calibration record (the bytes the flash store holds).
+// quality and verdict; writes the calibration record (the bytes the flash store holds), the
+// JSON document (calibration_json.h) and the HTML report (report/calibration_report.h).
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <sstream>
 
 #include "calib/calibration.h"
 #include "calib/calibration_params.h"
 #include "firmware/pipeline/frame_pipeline.h"
+#include "tools/zenith/calibration_json.h"
 #include "tools/zenith/cli_support.h"
 #include "tools/zenith/commands.h"
+#include "tools/zenith/progress_line.h"
+#include "tools/zenith/report/calibration_comparison.h"
+#include "tools/zenith/report/calibration_report.h"
 
 namespace zenith::tools {
 namespace {
 
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 
 struct CalibrateArgs {
@@ -26,75 +30,11 @@ struct CalibrateArgs {
   int model = 14;
   double prior_radius_deg = 3.0;
   std::string output;
+  std::string report;
+  std::string previous;
   bool json = false;
+  bool quiet = false;
 };
-
-std::string reasons_text(std::uint32_t bits) {
-  std::string text;
-  for (std::uint32_t bit = 1; bit != 0 && bit <= bits; bit <<= 1) {
-    if ((bits & bit) == 0) continue;
-    if (!text.empty()) text += "; ";
-    text += calib::to_string(static_cast<calib::InvalidReason>(bit));
-  }
-  return text;
-}
-
-nlohmann::json solution_json(const calib::CalibrationSolution& s, int model, std::size_t frames,
-                             const std::map<std::uint32_t, double>& vmag) {
-  const calib::ModelParams& p = s.params;
-  nlohmann::json params = {{"a", p.a}, {"b", p.b}, {"c", p.c}, {"d", p.d}, {"e", p.e}, {"f", p.f}};
-  if (model == 14) {
-    params.update({{"k14", p.k14},
-                   {"k15", p.k15},
-                   {"k16", p.k16},
-                   {"k17", p.k17},
-                   {"k24", p.k24},
-                   {"k25", p.k25},
-                   {"k26", p.k26},
-                   {"k27", p.k27}});
-  }
-  nlohmann::json stars = nlohmann::json::array();
-  for (const calib::StarResidual& r : s.residuals) {
-    const auto v = vmag.find(r.star_id);
-    stars.push_back({{"frame", r.frame_index},
-                     {"id", r.star_id},
-                     {"x_px", r.measured_px.x()},
-                     {"y_px", r.measured_px.y()},
-                     {"ref_x_px", r.reference_px.x()},
-                     {"ref_y_px", r.reference_px.y()},
-                     {"vmag", v == vmag.end() ? 0.0 : v->second},
-                     {"alpha_b_deg", r.alpha_b_deg},
-                     {"alpha_deg", r.alpha_deg},
-                     {"delta_b_deg", r.delta_b_deg},
-                     {"delta_deg", r.delta_deg},
-                     {"d_ra_arcsec", r.d_alpha_arcsec},
-                     {"d_dec_arcsec", r.d_delta_arcsec},
-                     {"rejected", r.rejected}});
-  }
-  const calib::QualityReport& q = s.quality;
-  nlohmann::json corners = nlohmann::json::array();
-  for (const auto& c : q.corner_sigma_px) corners.push_back({c.x(), c.y()});
-  return {{"valid", q.valid()},
-          {"invalid_reasons", reasons_text(q.invalid_reasons)},
-          {"model", model},
-          {"frames", frames},
-          {"stars_used", q.stars_used},
-          {"stars_rejected", q.stars_rejected},
-          {"params", params},
-          {"theta1_deg", s.axes.theta1_rad * kDegPerRad},
-          {"theta2_deg", s.axes.theta2_rad * kDegPerRad},
-          {"m", s.axes.m},
-          {"n", s.axes.n},
-          {"residual_rms_arcsec", {{"ra", q.d_alpha_arcsec.rms}, {"dec", q.d_delta_arcsec.rms}}},
-          {"residual_max_arcsec",
-           {{"ra", q.d_alpha_arcsec.max_abs}, {"dec", q.d_delta_arcsec.max_abs}}},
-          {"residual_mean_abs_arcsec",
-           {{"ra", q.d_alpha_arcsec.mean_abs}, {"dec", q.d_delta_arcsec.mean_abs}}},
-          {"residual_rms_px", {{"x", q.x_px.rms}, {"y", q.y_px.rms}}},
-          {"corner_sigma_px", corners},
-          {"condition_number", q.condition_number},
-          {"stars", stars}};
-}
 
 void fail(const CalibrateArgs& args, ExitStatus status, const std::string& message) {
   if (args.json) {
@@ -103,41 +43,104 @@ void fail(const CalibrateArgs& args, ExitStatus status, const std::string& messa
   throw CommandError(status, message);
 }
 
+calib::SolveOptions solve_options(const CalibrateArgs& args, const calib::Optics& optics) {
+  calib::SolveOptions options;
+  options.model = args.model == 6 ? calib::CalibrationModel::kSixParameter
+                                  : calib::CalibrationModel::kFourteenParameter;
+  options.optics = optics;
+  return options;
+}
+
+std::string pipeline_failure(const firmware::FramePipeline& pipeline, firmware::PipelineError error,
+                             std::size_t detected) {
+  std::string detail = firmware::to_string(error);
+  if (error == firmware::PipelineError::kIdentification) {
+    detail += std::string(" (") +
+              std::string(catalog::to_string(pipeline.last_identification_error())) + "; " +
+              std::to_string(detected) +
+              " stars detected — lengthen the exposure, check focus and clouds, or "
+              "widen --prior-radius)";
+  } else if (error == firmware::PipelineError::kAstrometry) {
+    detail +=
+        std::string(" (") + std::string(catalog::to_string(pipeline.last_astrometry_error())) + ")";
+  }
+  return detail;
+}
+
+// The progress line of a terminal: frames done / planned, stars so far and, once there are
+// enough stars for the model, the RMS of a solution of the frames so far (a solve takes about
+// a millisecond, so doing it after every frame costs nothing noticeable).
+std::string progress_text(std::size_t done, std::size_t planned, std::size_t stars,
+                          const calib::CalibrationSolution* so_far) {
+  std::ostringstream text;
+  text.precision(2);
+  text << std::fixed << "zenith calibrate: frame " << done << "/" << planned << ", " << stars
+       << " stars so far";
+  if (so_far != nullptr) {
+    text << ", RMS " << so_far->quality.d_alpha_arcsec.rms << "\" RA "
+         << so_far->quality.d_delta_arcsec.rms << "\" Dec";
+  }
+  return text.str();
+}
+
+void write_record(const std::string& path, const calib::CalibrationSolution& solution,
+                  const calib::Optics& optics, std::int64_t solved_unix_s) {
+  std::array<std::byte, calib::kCalibrationRecordSize> record{};
+  calib::CalibrationParams::from_solution(solution, optics, solved_unix_s).serialise(record);
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(record.data()), record.size());
+  if (!out) throw CommandError(ExitStatus::kUnreadableInput, path + ": cannot write");
+}
+
 void run_calibrate(const CalibrateArgs& args) {
   const calib::Optics optics = load_optics(args.observing.optics_file);
-  const Eigen::Matrix3d base =
-      calib::r_base_from_ned(parse_base_attitude(args.observing.base_attitude));
+  CalibrationContext context;
+  context.optics = optics;
+  context.base_attitude = parse_base_attitude(args.observing.base_attitude);
+  const Eigen::Matrix3d base = calib::r_base_from_ned(context.base_attitude);
+  // Read the previous calibration first: a wrong path should not cost a calibration run.
+  std::optional<PreviousCalibration> previous;
+  if (!args.previous.empty()) previous = load_previous_calibration(args.previous);
   OpenCatalog catalog(args.observing.catalog_file);
+  context.catalog_path = args.observing.catalog_file.empty() ? default_catalog_path().string()
+                                                             : args.observing.catalog_file;
+  context.catalog_info = catalog.view().info();
+  const calib::SolveOptions options = solve_options(args, optics);
+  context.limits = options.limits;
   firmware::PipelineConfig config;
   config.optics = optics;
   config.prior_radius_rad = args.prior_radius_deg * kRadPerDeg;
   auto pipeline = std::make_unique<firmware::FramePipeline>(catalog.view(), config);
   auto stars = std::make_unique<firmware::FrameStars>();
+  auto workspace = std::make_unique<calib::CalibrationWorkspace>();
+  auto solution = std::make_unique<calib::CalibrationSolution>();
   std::vector<calib::StarObservation> observations;
   std::vector<calib::FrameObservation> frames;
-  std::map<std::uint32_t, double> vmag;
+  ProgressLine progress(args.quiet);
+  std::int64_t last_frame_unix_s = 0;
   for (const std::string& path : args.frames) {
     const LoadedFrame frame = load_frame(path);
-    firmware::FrameContext context;
-    context.conditions = conditions_for(args.observing, &frame.info);
-    context.r_base_from_ned = base;
+    firmware::FrameContext frame_context;
+    frame_context.conditions = conditions_for(args.observing, &frame.info);
+    frame_context.r_base_from_ned = base;
     // Frames of a calibration are minutes apart: identify each from the prior.
     pipeline->reset_tracking();
-    const auto processed = pipeline->process(frame.view(), context, *stars);
+    const auto processed = pipeline->process(frame.view(), frame_context, *stars);
     if (!processed.ok()) {
-      std::string detail = firmware::to_string(processed.error());
-      if (processed.error() == firmware::PipelineError::kIdentification) {
-        detail += std::string(" (") +
-                  std::string(catalog::to_string(pipeline->last_identification_error())) + "; " +
-                  std::to_string(stars->detected) +
-                  " stars detected — lengthen the exposure, check focus and clouds, or "
-                  "widen --prior-radius)";
-      } else if (processed.error() == firmware::PipelineError::kAstrometry) {
-        detail += std::string(" (") +
-                  std::string(catalog::to_string(pipeline->last_astrometry_error())) + ")";
-      }
-      fail(args, ExitStatus::kNoSolution, path + ": " + detail);
+      fail(args, ExitStatus::kNoSolution,
+           path + ": " + pipeline_failure(*pipeline, processed.error(), stars->detected));
     }
+    CalibrationFrameRecord record;
+    record.path = path;
+    record.info = frame.info;
+    record.conditions = frame_context.conditions;
+    record.centroids.assign(pipeline->centroids().stars.begin(), pipeline->centroids().stars.end());
+    record.identified = stars->stars.size();
+    record.identification_rms_px = stars->identification_rms_px;
+    record.log10_false_match_probability = stars->log10_false_match_probability;
+    context.frames.push_back(std::move(record));
+    if (frame.info.has_utc) last_frame_unix_s = frame.info.utc_mid_unix_ns / 1'000'000'000;
+
     calib::FrameObservation fo;
     fo.r_base_from_ned = base;
     fo.r_eq_from_ned = stars->r_eq_from_ned;
@@ -150,17 +153,21 @@ void run_calibrate(const CalibrateArgs& args) {
       o.measured_px = m.measured_px;
       o.dir_ned = m.dir_ned;
       observations.push_back(o);
-      vmag[m.catalog_id] = m.vmag;
+      const auto entry = catalog.view().star(m.catalog_id);
+      context.stars[m.catalog_id] = {m.vmag, entry.ok() ? entry->hip : 0u};
     }
-    std::cerr << "zenith calibrate: " << path << ": " << stars->detected << " detected, "
-              << stars->stars.size() << " identified\n";
+    if (progress.interactive()) {
+      const bool enough =
+          observations.size() >= calib::min_stars(options.model) &&
+          calib::solve_calibration(observations, frames, options, *workspace, *solution).ok();
+      progress.update(progress_text(frames.size(), args.frames.size(), observations.size(),
+                                    enough ? solution.get() : nullptr));
+    } else if (!args.quiet) {
+      std::cerr << "zenith calibrate: " << path << ": " << stars->detected << " detected, "
+                << stars->stars.size() << " identified\n";
+    }
   }
-  calib::SolveOptions options;
-  options.model = args.model == 6 ? calib::CalibrationModel::kSixParameter
-                                  : calib::CalibrationModel::kFourteenParameter;
-  options.optics = optics;
-  auto workspace = std::make_unique<calib::CalibrationWorkspace>();
-  auto solution = std::make_unique<calib::CalibrationSolution>();
+  progress.finish();
   const auto solved =
       calib::solve_calibration(observations, frames, options, *workspace, *solution);
   if (!solved.ok()) {
@@ -169,31 +176,31 @@ void run_calibrate(const CalibrateArgs& args) {
                           std::to_string(args.model) + " needs at least " +
                           std::to_string(calib::min_stars(options.model)) + ")";
     if (args.model == 14) message += " — add frames, lengthen the exposure or use --model 6";
+    if (!args.report.empty()) message += "; no report was written";
     fail(args, ExitStatus::kNoSolution, message);
   }
-  nlohmann::json result = solution_json(*solution, args.model, frames.size(), vmag);
-  if (!solution->quality.valid()) {
-    result["error"] = "not valid: " + reasons_text(solution->quality.invalid_reasons);
-  }
+  nlohmann::json result = calibration_json(*solution, args.model, context);
+  const bool valid = solution->quality.valid();
+  if (!valid) result["error"] = "not valid: " + result["invalid_reasons"].get<std::string>();
+  if (previous) result["comparison"] = compare_with_previous(result, *previous);
+  // The report is written for an invalid calibration too: it shows why it failed.
+  if (!args.report.empty()) write_calibration_report(args.report, result);
   if (args.json) std::cout << result.dump(2) << "\n";
-  if (!solution->quality.valid()) {
+  if (!valid) {
     throw CommandError(
         ExitStatus::kNoSolution,
-        "the calibration is not valid: " + reasons_text(solution->quality.invalid_reasons) +
+        "the calibration is not valid: " + result["invalid_reasons"].get<std::string>() +
             (args.output.empty() ? "" : "; " + args.output + " was not written"));
   }
-  if (!args.output.empty()) {
-    std::array<std::byte, calib::kCalibrationRecordSize> record{};
-    calib::CalibrationParams::from_solution(*solution, optics).serialise(record);
-    std::ofstream out(args.output, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(record.data()), record.size());
-    if (!out) throw CommandError(ExitStatus::kUnreadableInput, args.output + ": cannot write");
-  }
+  if (!args.output.empty()) write_record(args.output, *solution, optics, last_frame_unix_s);
   if (!args.json) {
     std::cout << "valid calibration, model " << args.model << ", " << frames.size() << " frame(s), "
               << solution->quality.stars_used << " stars used, " << solution->quality.stars_rejected
               << " rejected; residual RMS " << solution->quality.d_alpha_arcsec.rms << "\" RA, "
               << solution->quality.d_delta_arcsec.rms << "\" Dec\n";
+  }
+  if (!args.report.empty() && !args.quiet) {
+    std::cerr << "zenith calibrate: report written to " << args.report << "\n";
   }
 }
 
@@ -208,7 +215,14 @@ void register_calibrate_command(CLI::App& app) {
   cmd->add_option("--prior-radius", args->prior_radius_deg,
                   "How far the boresight may be from the base normal, degrees");
   cmd->add_option("-o,--output", args->output, "Write the calibration record here");
-  cmd->add_flag("--json", args->json, "Print the result as JSON");
+  cmd->add_option("--report", args->report,
+                  "Write the HTML calibration report here (also for a calibration that is not "
+                  "valid)");
+  cmd->add_option("--previous", args->previous,
+                  "Compare with this earlier calibration: a calibrate --json result or a "
+                  "calibration record (-o file, the flash store's record)");
+  cmd->add_flag("--json", args->json, "Print the result as JSON (the input of `zenith report`)");
+  cmd->add_flag("-q,--quiet", args->quiet, "No progress or per-frame lines on stderr");
   cmd->callback([args] { run_calibrate(*args); });
 }
 

@@ -19,4 +19,7 @@ void register_calibrate_command(CLI::App& app);
 // `zenith attitude` (attitude_command.cpp).
 void register_attitude_command(CLI::App& app);
 
+// `zenith report` (report/report_command.cpp).
+void register_report_command(CLI::App& app);
+
 }  // namespace zenith::tools

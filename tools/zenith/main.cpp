@@ -1,4 +1,4 @@
-// zenith: the host command-line tool (catalog, simulate, calibrate, attitude).
+// zenith: the host command-line tool (catalog, simulate, calibrate, attitude, report).
 // Exit status: 0 a valid result, 2 a usage error, 3 unreadable input, 4 no valid solution.
 #include <cstdio>
 #include <exception>
@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   zenith::tools::register_simulate_command(app);
   zenith::tools::register_calibrate_command(app);
   zenith::tools::register_attitude_command(app);
+  zenith::tools::register_report_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,168 @@
+#!/usr/bin/env bash
+# The calibration report end to end and in a real browser: simulate zenith frames, calibrate
+# (a first calibration stored as a record, then a new one compared with it), write the report
+# with `zenith calibrate --report` and `zenith report`, check its text, numbers and SVG star
+# markers against the JSON result, check it is self-contained, render it with headless
+# Chromium to a PNG and check the PNG. Also: the progress line on a pty, --quiet, and the
+# report command's error messages and exit statuses.
+# Usage: report_chromium.sh ZENITH OUT_DIR (OUT_DIR keeps report.html and report.png to look at).
+# Exit 77 (CTest SKIP_RETURN_CODE) when chromium is not installed.
+set -euo pipefail
+zenith=$1
+out=$2
+data=$(cd "$(dirname "$0")/data" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mkdir -p "$out"
+rm -f "$out/report.html" "$out/report.png"
+site=(--lat 38.522222 --lon 121.394444 --height 50)
+weather=(--pressure 1013 --temperature 5 --humidity 0.5)
+
+for i in 0 1 2; do
+  "$zenith" simulate -o "$work/zenith$i.fits" --utc "2011-12-14T12:0$((3 * i)):39.343Z" \
+    "${site[@]}" "${weather[@]}" --camera "$data/truth_camera.json" --seed $((i + 11)) 2>/dev/null
+done
+frames=("$work"/zenith{0,1,2}.fits)
+
+# The stored calibration (two frames), then the new one (three frames) compared with it.
+"$zenith" calibrate "$work/zenith0.fits" "$work/zenith1.fits" "${weather[@]}" --quiet --json \
+  -o "$work/first.zcal" > "$work/first.json"
+"$zenith" calibrate "${frames[@]}" "${weather[@]}" --quiet --json --previous "$work/first.zcal" \
+  --report "$work/from_calibrate.html" > "$work/result.json"
+"$zenith" report "$work/result.json" -o "$out/report.html" --previous "$work/first.zcal"
+"$zenith" report "$work/result.json" -o "$work/self.html" --previous "$work/result.json" --quiet
+
+python3 - "$work/result.json" "$out/report.html" "$work/from_calibrate.html" "$work/self.html" <<'PY'
+import json, re, sys
+result = json.load(open(sys.argv[1]))
+html = open(sys.argv[2], encoding="utf-8").read()
+from_calibrate = open(sys.argv[3], encoding="utf-8").read()
+self_html = open(sys.argv[4], encoding="utf-8").read()
+assert result["valid"] and result["frames"] == 3, result.get("error")
+
+# The JSON carries what the report needs.
+for key in ("param_sigma", "axes_sigma", "corners", "optics", "observing", "catalog", "software",
+            "frame_details", "comparison"):
+    assert key in result, key
+assert result["software"]["version"] and result["catalog"]["payload_crc32c"]
+assert all(result["param_sigma"][k] > 0 for k in result["params"])
+
+for heading in ("Zenith calibration report", "VALID", "Verdict checks", "Observation",
+                "Residual field", "Frames", "Figures 9–10", "Residual statistics",
+                "Parameters", "Comparison with the previous calibration", "Tables 1–2",
+                "Frame list", "α<sup>B</sup>", "Δα", "δ<sup>B</sup>", "Δδ", "θ1", "θ2"):
+    assert heading in html, heading
+assert "NOT VALID" not in html
+
+def f(v, d): return f"{v:.{d}f}"
+rms, mx, mean = (result[k] for k in ("residual_rms_arcsec", "residual_max_arcsec", "residual_mean_abs_arcsec"))
+numbers = [f(rms["ra"], 2), f(rms["dec"], 2), f(mx["ra"], 2), f(mx["dec"], 2),
+           f(mean["ra"], 2), f(mean["dec"], 2),
+           f"{result['stars_used']} / {result['stars_rejected']}",
+           f(result["theta1_deg"], 5), f(result["theta2_deg"], 5), f(result["m"], 7),
+           "38.522222° N", "121.394444° E", "1013.0 hPa", "5.0 °C", "humidity 50 %",
+           result["catalog"]["payload_crc32c"], result["software"]["text"],
+           f(result["comparison"]["max_shift_arcsec"], 2) + "″",
+           result["frame_details"][0]["utc"]]
+numbers += ["%.6e" % v for v in result["params"].values()]
+numbers += ["%.2e" % v for v in result["param_sigma"].values()]
+for text in numbers:
+    assert text in html, text
+
+# One marker per detection and per identified star; rejected ones marked as such.
+detected = sum(len(fr["centroids"]) for fr in result["frame_details"])
+assert detected == sum(fr["detected"] for fr in result["frame_details"])
+identified = len(result["stars"])
+rejected = sum(1 for s in result["stars"] if s["rejected"])
+assert rejected == result["stars_rejected"]
+counts = (html.count('class="star-detected"'), html.count('class="star-identified'),
+          html.count('star-rejected"'))
+assert counts == (detected, identified, rejected), (counts, detected, identified, rejected)
+assert html.count("<svg") == 3 + result["frames"]  # residual field, 3 frames, Figs. 9 and 10
+assert html.count('class="bar') == 2 * identified
+assert len(re.findall(r'<table class="stars">.*?</table>', html, re.S)) == 1
+star_rows = re.search(r'<table class="stars">(.*?)</table>', html, re.S).group(1).count("<tr")
+assert star_rows == identified + 1, star_rows
+assert "×" in html and "px residual" in html  # the stated magnification and scale arrow
+
+# Self-contained: no script, no link, and "http" only in the SVG namespace.
+assert "<script" not in html.lower() and "<link" not in html.lower()
+assert not re.search(r'(src|href)\s*=\s*["\']?\s*(https?:|//)', html, re.I)
+others = [m.start() for m in re.finditer("http", html)]
+assert all(html.startswith("http://www.w3.org/2000/svg", i) for i in others), "external reference"
+assert html.count("data:image/bmp;base64,") == result["frames"]
+
+# calibrate --report writes the same page; against itself nothing changed.
+assert from_calibrate == html
+assert "Largest change at a corner or the centre: <b>0.00″" in self_html
+shift = result["comparison"]["max_shift_arcsec"]
+assert 0.0 < shift < 20.0, shift
+print(f"report: {len(html)} bytes, {detected} detected / {identified} identified / {rejected} rejected "
+      f"markers, RMS {rms['ra']:.2f}\" RA {rms['dec']:.2f}\" Dec, change vs previous {shift:.2f}\"")
+PY
+
+# Progress: on a terminal the line shows frames done/planned, stars so far and the RMS; through
+# a pipe one line per frame; --quiet prints nothing on stderr.
+script -qec "$zenith calibrate ${frames[*]} ${weather[*]}" /dev/null > "$work/pty.txt"
+grep -q "frame 3/3, [0-9]* stars so far, RMS [0-9.]*\" RA [0-9.]*\" Dec" "$work/pty.txt"
+"$zenith" calibrate "${frames[@]}" "${weather[@]}" 2> "$work/pipe.txt" >/dev/null
+[ "$(grep -c "detected, .* identified" "$work/pipe.txt")" -eq 3 ] && ! grep -q $'\r' "$work/pipe.txt"
+"$zenith" calibrate "${frames[@]}" "${weather[@]}" --quiet 2> "$work/quiet.txt" >/dev/null
+[ ! -s "$work/quiet.txt" ]
+script -qec "$zenith calibrate ${frames[*]} ${weather[*]} --quiet" /dev/null > "$work/pty_quiet.txt"
+! grep -q "stars so far" "$work/pty_quiet.txt"
+echo "progress: $(tr '\r' '\n' < "$work/pty.txt" | grep "stars so far" | tail -1)"
+
+# Errors of the report command: what was wrong and what to do, with the exit status.
+expect_error() {  # STATUS TEXT COMMAND...
+  local status=$1 text=$2
+  shift 2
+  set +e
+  "$@" > /dev/null 2> "$work/err.txt"
+  local got=$?
+  set -e
+  if [ "$got" -ne "$status" ] || ! grep -q -- "$text" "$work/err.txt"; then
+    echo "expected status $status and '$text' from: $*"; echo "got $got: $(cat "$work/err.txt")"
+    exit 1
+  fi
+}
+printf 'not json' > "$work/garbage.txt"
+cp "$work/first.zcal" "$work/damaged.zcal"
+printf '\x01' | dd of="$work/damaged.zcal" bs=1 seek=20 conv=notrunc status=none
+echo '{"valid": false, "error": "too few stars"}' > "$work/failed.json"
+expect_error 3 "cannot open" "$zenith" report "$work/missing.json" -o "$work/x.html"
+expect_error 3 "not a JSON document" "$zenith" report "$work/garbage.txt" -o "$work/x.html"
+expect_error 3 "the calibration failed" "$zenith" report "$work/failed.json" -o "$work/x.html"
+expect_error 3 "neither a calibration record" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/garbage.txt"
+expect_error 3 "checksum" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/damaged.zcal"
+expect_error 3 "holds no calibration parameters" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/failed.json"
+expect_error 3 "cannot write the report" "$zenith" report "$work/result.json" -o "$work/no/such/dir.html"
+expect_error 2 "output is required" "$zenith" report "$work/result.json"
+expect_error 3 "cannot open the previous calibration" "$zenith" calibrate "${frames[@]}" --previous "$work/missing.zcal"
+echo "report errors ok"
+
+# The browser: headless Chromium renders the page to a PNG, offline.
+if ! command -v chromium > /dev/null; then
+  echo "SKIP: chromium is not installed (Debian package chromium, see tools/setup.sh); the report was checked but not rendered"
+  exit 77
+fi
+# --no-sandbox: tests may run as root, where Chromium's sandbox refuses to start. The host
+# resolver rule makes every name lookup fail, so nothing can be fetched even by accident.
+DBUS_SESSION_BUS_ADDRESS=disabled: timeout 60 chromium --headless --no-sandbox --disable-gpu \
+  --hide-scrollbars --no-first-run --no-default-browser-check --disable-extensions \
+  --disable-background-networking --disable-component-update --disable-sync \
+  --disable-default-apps --host-resolver-rules="MAP * ~NOTFOUND" \
+  --user-data-dir="$work/chromium-profile" --window-size=1400,4000 \
+  --screenshot="$out/report.png" "file://$out/report.html" > "$work/chromium.log" 2>&1 || {
+  cat "$work/chromium.log"; exit 1; }
+python3 - "$out/report.png" <<'PY'
+import struct, sys
+png = open(sys.argv[1], "rb").read()
+assert png[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+width, height = struct.unpack(">II", png[16:24])
+assert (width, height) == (1400, 4000), (width, height)
+# A blank or error page compresses to a few kB; the frames, plots and tables to hundreds.
+assert len(png) > 200_000, len(png)
+print(f"screenshot: {sys.argv[1]} {width}x{height}, {len(png)} bytes")
+PY
+echo "report in chromium ok"

@@ -1,0 +1,165 @@
+#include "tools/zenith/report/calibration_comparison.h"
+
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <numbers>
+#include <vector>
+
+#include "calib/calibration.h"
+#include "hal/frame_file/frame_file.h"
+#include "tools/zenith/calibration_json.h"
+#include "tools/zenith/cli_support.h"
+
+namespace zenith::tools {
+namespace {
+
+constexpr double kArcsecPerRad = 180.0 * 3600.0 / std::numbers::pi;
+
+std::vector<char> read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path + ": cannot open the previous calibration (--previous)");
+  }
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string iso_from_unix_s(std::int64_t unix_s) {
+  if (unix_s == 0) return "";
+  std::array<char, hal::kIsoUtcCapacity> text{};
+  if (hal::format_iso_utc(unix_s * 1'000'000'000, text) != hal::HalError::kNone) return "";
+  return text.data();
+}
+
+std::array<double, calib::kCovarianceSize> param_values(const calib::ModelParams& p) {
+  return {p.a, p.b, p.c, p.k14, p.k15, p.k16, p.k17, p.d, p.e, p.f, p.k24, p.k25, p.k26, p.k27};
+}
+
+PreviousCalibration from_record(const std::string& path, const std::vector<char>& bytes) {
+  const auto parsed = calib::CalibrationParams::parse(
+      std::span<const std::byte>(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size()));
+  if (!parsed.ok()) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path + ": not a usable calibration record (" +
+                           std::string(calib::to_string(parsed.error())) +
+                           "); give the file `zenith calibrate -o` wrote or a --json result");
+  }
+  return {path, "calibration record", *parsed, iso_from_unix_s(parsed->solved_unix_s)};
+}
+
+PreviousCalibration from_json(const std::string& path, const std::vector<char>& bytes) {
+  nlohmann::json result;
+  try {
+    result = nlohmann::json::parse(bytes.begin(), bytes.end());
+  } catch (const nlohmann::json::exception& e) {
+    throw CommandError(ExitStatus::kUnreadableInput, path + ": not valid JSON: " + e.what());
+  }
+  if (!result.is_object() || !result.contains("params")) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path +
+                           ": this JSON holds no calibration parameters (a failed run?); give "
+                           "a `zenith calibrate --json` result of a solved calibration");
+  }
+  PreviousCalibration previous{path, "calibrate JSON result", params_from_result(result), ""};
+  if (result.contains("observing")) {
+    previous.solved_utc = result["observing"].value("utc_last", "");
+  }
+  return previous;
+}
+
+}  // namespace
+
+calib::CalibrationParams params_from_result(const nlohmann::json& result) {
+  calib::CalibrationParams c;
+  try {
+    const nlohmann::json& p = result.at("params");
+    const int model = result.at("model").get<int>();
+    c.model.model = model == 6 ? calib::CalibrationModel::kSixParameter
+                               : calib::CalibrationModel::kFourteenParameter;
+    std::array<double*, calib::kCovarianceSize> fields = {
+        &c.model.a, &c.model.b, &c.model.c, &c.model.k14, &c.model.k15, &c.model.k16, &c.model.k17,
+        &c.model.d, &c.model.e, &c.model.f, &c.model.k24, &c.model.k25, &c.model.k26, &c.model.k27};
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      *fields[i] = p.value(std::string(calib::kParameterNames[i]), 0.0);
+    }
+    // Results written before the optics were recorded used the seed's sensor.
+    if (result.contains("optics")) {
+      const nlohmann::json& o = result["optics"];
+      c.optics.focal_length_mm = o.at("focal_length_mm").get<double>();
+      c.optics.pixel_pitch_x_mm = o.at("pixel_pitch_x_mm").get<double>();
+      c.optics.pixel_pitch_y_mm = o.at("pixel_pitch_y_mm").get<double>();
+      c.optics.width_px = o.at("width_px").get<int>();
+      c.optics.height_px = o.at("height_px").get<int>();
+    }
+    c.stars_used = result.value("stars_used", 0u);
+    if (result.contains("residual_rms_px")) {
+      c.rms_px = result["residual_rms_px"].value("radial", 0.0);
+    }
+    c.max_corner_sigma_px = result.value("max_corner_sigma_px", 0.0);
+  } catch (const nlohmann::json::exception& e) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       std::string("calibration result: missing or malformed field: ") + e.what());
+  }
+  return c;
+}
+
+PreviousCalibration load_previous_calibration(const std::string& path) {
+  const std::vector<char> bytes = read_all(path);
+  // The record starts with its magic "ZCAL"; a JSON document with '{' after any white space.
+  if (bytes.size() >= 4 && std::string(bytes.data(), 4) == "ZCAL") return from_record(path, bytes);
+  for (const char ch : bytes) {
+    if (ch == '{') return from_json(path, bytes);
+    if (ch != ' ' && ch != '\n' && ch != '\r' && ch != '\t') break;
+  }
+  throw CommandError(ExitStatus::kUnreadableInput,
+                     path +
+                         ": neither a calibration record (ZCAL) nor a `zenith calibrate "
+                         "--json` result");
+}
+
+nlohmann::json compare_with_previous(const nlohmann::json& current_result,
+                                     const PreviousCalibration& previous) {
+  const calib::CalibrationParams current = params_from_result(current_result);
+  const calib::CalibrationParams& before = previous.params;
+  const Eigen::Matrix<double, 2, 4> corners = current.optics.corners_centred_px();
+  nlohmann::json points = nlohmann::json::array();
+  double max_shift_arcsec = 0.0;
+  for (int i = 0; i < 5; ++i) {
+    const Eigen::Vector2d px = i < 4 ? Eigen::Vector2d(corners.col(i)) : Eigen::Vector2d::Zero();
+    const Eigen::Vector3d now = current.base_from_measured(px);
+    const Eigen::Vector3d then = before.base_from_measured(px);
+    // atan2 of cross and dot: accurate for the sub-arcsecond angles a good re-calibration gives.
+    const double shift_arcsec = std::atan2(now.cross(then).norm(), now.dot(then)) * kArcsecPerRad;
+    const Eigen::Vector2d shift_px =
+        current.reference_from_measured(px) - before.reference_from_measured(px);
+    max_shift_arcsec = std::max(max_shift_arcsec, shift_arcsec);
+    points.push_back({{"name", i < 4 ? kCornerNames[static_cast<std::size_t>(i)] : "centre"},
+                      {"x_px", px.x()},
+                      {"y_px", px.y()},
+                      {"shift_arcsec", shift_arcsec},
+                      {"shift_x_px", shift_px.x()},
+                      {"shift_y_px", shift_px.y()}});
+  }
+  nlohmann::json params = nlohmann::json::array();
+  const auto now_values = param_values(current.model);
+  const auto then_values = param_values(before.model);
+  for (std::size_t i = 0; i < now_values.size(); ++i) {
+    params.push_back({{"name", calib::kParameterNames[i]},
+                      {"previous", then_values[i]},
+                      {"current", now_values[i]}});
+  }
+  return {{"path", previous.path},
+          {"kind", previous.kind},
+          {"model", static_cast<int>(before.model.model)},
+          {"stars_used", before.stars_used},
+          {"rms_px", before.rms_px},
+          {"solved_utc", previous.solved_utc},
+          {"same_optics", before.optics == current.optics},
+          {"points", points},
+          {"max_shift_arcsec", max_shift_arcsec},
+          {"params", params}};
+}
+
+}  // namespace zenith::tools

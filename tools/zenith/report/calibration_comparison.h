@@ -1,0 +1,37 @@
+// The comparison of a new calibration with the one stored before it, as a technician judges a
+// re-calibration: how far the two map the four image corners and the centre apart, as the
+// angle between the two base-frame directions of the same pixel (arcsec: what every later
+// attitude output would change by for a star there), and which parameters changed.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "calib/calibration_params.h"
+
+namespace zenith::tools {
+
+// An earlier calibration: from a `zenith calibrate --json` result or from a 256-byte
+// calibration record (`zenith calibrate -o`, the record the flash store holds).
+struct PreviousCalibration {
+  std::string path;
+  std::string kind;  // "calibrate JSON result" or "calibration record"
+  calib::CalibrationParams params;
+  std::string solved_utc;  // empty when unknown
+};
+
+// Reads `path`, telling the two kinds apart by their first bytes. CommandError kUnreadableInput
+// for a missing or unreadable file, a file of neither kind, a damaged record (the record
+// reader's reason) or a JSON result that holds no solution.
+PreviousCalibration load_previous_calibration(const std::string& path);
+
+// The calibration of a `zenith calibrate --json` result (params, model, optics).
+calib::CalibrationParams params_from_result(const nlohmann::json& result);
+
+// {"path", "kind", "model", "stars_used", "rms_px", "solved_utc", "points": [{"name", "x_px",
+// "y_px", "shift_arcsec", "shift_x_px", "shift_y_px"}...], "max_shift_arcsec", "params":
+// [{"name", "previous", "current"}...]} for the result `current` against `previous`.
+nlohmann::json compare_with_previous(const nlohmann::json& current,
+                                     const PreviousCalibration& previous);
+
+}  // namespace zenith::tools
