@@ -2,7 +2,8 @@
 # The main job, simulated end to end: a factory calibration of a sensor on a level base at the
 # seed paper's site and time (38d31'20" N, 121d23'40" E, 2011-12-14 11:53:39 UTC), through a
 # truth camera with mounting error and lens distortion that the calibration must recover,
-# followed by attitude output of the calibrated sensor on a tilted base.
+# followed by attitude output of the calibrated sensor on a tilted base. The calibration report
+# (HTML, one file) is written to build/demo/report.html.
 # Installs the packages, builds the host release, then runs the zenith CLI step by step.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,7 +31,7 @@ done
 
 echo "== 2. factory calibration (14-parameter model, all four frames)"
 "$zenith" calibrate "${frames[@]}" "${weather[@]}" -o "$out/factory.zcal" --json \
-  > "$out/factory.json"
+  --report "$out/report.html" > "$out/factory.json"
 python3 - "$out/factory.json" "$out/zenith0.truth.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
@@ -59,3 +60,4 @@ done
 "$zenith" attitude "${tilted[@]}" "${weather[@]}" --calib "$out/factory.zcal" --prior-radius 4
 
 echo "== done: frames, truth and results are in $out/"
+echo "calibration report (open in a browser): $(cd "$out" && pwd)/report.html"
