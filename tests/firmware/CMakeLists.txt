@@ -9,6 +9,12 @@ if(TARGET firmware_tests)
     target_compile_definitions(firmware_tests PRIVATE ZENITH_CATALOG_FILE="${zenith_catalog_file}")
     add_dependencies(firmware_tests zenith_catalog_default)
   endif()
+  # The lost-in-space tests run on the default pattern database of the build tree.
+  if(TARGET zenith_patterns_default)
+    get_target_property(zenith_pattern_file zenith_patterns_default ZENITH_PATTERN_FILE)
+    target_compile_definitions(firmware_tests PRIVATE ZENITH_PATTERN_FILE="${zenith_pattern_file}")
+    add_dependencies(firmware_tests zenith_patterns_default)
+  endif()
 endif()
 # Daemon tests: the in-process ones use the hal backends zenithd links; the process tests run
 # the zenithd binary (under the emulator in cross builds; its words joined by '|').
