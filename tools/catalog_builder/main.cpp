@@ -10,8 +10,9 @@
 namespace {
 
 int usage() {
-  std::fprintf(stderr,
-               "usage: zenith_catalog_builder [--stellarium DIR] [--mag-limit M] -o FILE\n");
+  std::fprintf(
+      stderr,
+      "usage: zenith_catalog_builder [--stellarium DIR] [--mag-limit M] [--bands N] -o FILE\n");
   return 2;
 }
 
@@ -28,6 +29,8 @@ int main(int argc, char** argv) {
       options.stellarium_dir = value;
     } else if (arg == "--mag-limit") {
       options.mag_limit = std::stod(value);
+    } else if (arg == "--bands") {
+      options.band_count = static_cast<std::uint32_t>(std::stoul(value));
     } else if (arg == "-o") {
       output = value;
     } else {
