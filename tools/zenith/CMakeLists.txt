@@ -6,6 +6,10 @@ add_executable(zenith
   calibration_json.cpp
   catalog_command.cpp
   cli_support.cpp
+  console_command.cpp
+  console/console_protocol.cpp
+  console/device_link.cpp
+  console/pty_pair.cpp
   simulate_command.cpp
   main.cpp
   mapped_file.cpp
@@ -19,7 +23,7 @@ add_executable(zenith
   report/svg_figures.cpp
 )
 target_link_libraries(zenith PRIVATE zenith_common zenith_catalog zenith_catalog_builder
-  zenith_firmware zenith_hal_frame_file zenith_hal_sim zenith_version
+  zenith_firmware zenith_hal_frame_file zenith_hal_sim zenith_hal_serial_termios zenith_version
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 # Built into bin/ so that ../share/zenith/stars.zcat finds the default catalog in the build tree
 # exactly as in the installed tree.

@@ -22,4 +22,7 @@ void register_attitude_command(CLI::App& app);
 // `zenith report` (report/report_command.cpp).
 void register_report_command(CLI::App& app);
 
+// `zenith console` and `zenith pty-pair` (console_command.cpp).
+void register_console_command(CLI::App& app);
+
 }  // namespace zenith::tools

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   zenith::tools::register_calibrate_command(app);
   zenith::tools::register_attitude_command(app);
   zenith::tools::register_report_command(app);
+  zenith::tools::register_console_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
