@@ -58,6 +58,15 @@ testing::ConeSource pointed_sky(const CatalogView& view, const Eigen::Vector3d& 
   };
 }
 
+// The sky without the stars fainter than `vmag_limit` (a shorter exposure, a brighter sky).
+testing::ConeSource fainter_stars_undetected(testing::ConeSource sky, double vmag_limit) {
+  return [sky = std::move(sky), vmag_limit](const Eigen::Vector3d& centre, double radius_rad) {
+    std::vector<CatalogCandidate> stars = sky(centre, radius_rad);
+    std::erase_if(stars, [&](const CatalogCandidate& s) { return static_cast<double>(s.vmag) > vmag_limit; });
+    return stars;
+  };
+}
+
 bool steady_clock_passed(const void* context) {
   return std::chrono::steady_clock::now() >
          *static_cast<const std::chrono::steady_clock::time_point*>(context);
@@ -94,7 +103,7 @@ class LostInSpace : public ::testing::Test {
   // `frames` frames at random pointings (target = nullptr) or around `target` (within
   // `scatter_rad`), from the real catalog.
   LisStats run(int frames, std::uint64_t seed, const Eigen::Vector3d* target, double scatter_rad,
-               const char* label);
+               const char* label, double detection_vmag_limit = 99.0);
 
   const CatalogView catalog = test::default_catalog();
   PatternDatabaseView database;
@@ -112,7 +121,7 @@ testing::FrameSpec lost_in_space_spec() {
 }
 
 LisStats LostInSpace::run(int frames, std::uint64_t seed, const Eigen::Vector3d* target,
-                          double scatter_rad, const char* label) {
+                          double scatter_rad, const char* label, double detection_vmag_limit) {
   std::mt19937_64 rng(seed);
   LisStats stats;
   const testing::FrameSpec spec = lost_in_space_spec();
@@ -126,6 +135,7 @@ LisStats LostInSpace::run(int frames, std::uint64_t seed, const Eigen::Vector3d*
           Eigen::AngleAxisd(offset, testing::random_perpendicular(*target, rng)) * *target;
       sky = pointed_sky(catalog, pointing, q_sim_from_icrs);
     }
+    sky = fainter_stars_undetected(sky, detection_vmag_limit);
     const testing::SyntheticFrame frame = testing::make_frame(sky, spec, camera, sky_config, rng);
     ++stats.frames;
     stats.detections += frame.detections.size();
@@ -190,6 +200,19 @@ TEST_F(LostInSpace, IdentifiesTheGalacticPoles) {
   const LisStats s = run(frames, 93, &south, 3.0 * kDeg, "south galactic pole");
   EXPECT_EQ(n.false_identifications + s.false_identifications, 0);
   EXPECT_GE(n.identified + s.identified, (2 * frames * 95 + 99) / 100);
+}
+
+TEST_F(LostInSpace, IdentifiesWithFewerDetectedStars) {
+  // Stars detected to V 10 and V 9.5 only: the patterns' faintest stars are missing.
+  const Eigen::Vector3d north = test::unit_from_ra_dec(192.85948 * kDeg, 27.12825 * kDeg);
+  const int frames = frame_count(100) / 2;
+  const LisStats random10 = run(frames, 97, nullptr, 0.0, "random pointings, V <= 10", 10.0);
+  const LisStats pole10 = run(frames, 98, &north, 3.0 * kDeg, "north galactic pole, V <= 10", 10.0);
+  const LisStats random95 = run(frames, 99, nullptr, 0.0, "random pointings, V <= 9.5", 9.5);
+  EXPECT_EQ(random10.false_identifications + pole10.false_identifications +
+                random95.false_identifications,
+            0);
+  EXPECT_GE(random10.identified, (frames * 95 + 99) / 100);
 }
 
 TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {

@@ -20,7 +20,9 @@ int usage() {
   std::fprintf(
       stderr,
       "usage: zenith_pattern_builder --catalog FILE -o FILE [--spacing DEG] [--radius DEG]\n"
-      "       [--stars-per-cell N] [--mag-limit M] [--min-edge DEG] [--max-edge DEG]\n"
+      "       [--stars-per-cell N] [--mag-limit M] [--bright-mag-limit M] [--sparse-radius DEG] "
+      "[--min-edge DEG] "
+      "[--max-edge DEG]\n"
       "       [--bins N] [--patterns-per-bucket X]\n");
   return 2;
 }
@@ -58,6 +60,10 @@ int main(int argc, char** argv) {
         options.stars_per_cell = static_cast<std::uint32_t>(std::stoul(value));
       } else if (arg == "--mag-limit") {
         options.mag_limit = std::stod(value);
+      } else if (arg == "--sparse-radius") {
+        options.sparse_cell_radius_deg = std::stod(value);
+      } else if (arg == "--bright-mag-limit") {
+        options.bright_mag_limit = std::stod(value);
       } else if (arg == "--min-edge") {
         options.min_edge_deg = std::stod(value);
       } else if (arg == "--max-edge") {
@@ -88,9 +94,9 @@ int main(int argc, char** argv) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf(
-        "%s: %zu cells (%zu with patterns), %zu stars, %zu patterns (%zu generated), %zu keys "
+        "%s: %zu cells (%zu sparse), %zu stars, %zu patterns (%zu generated), %zu keys "
         "(at most %zu patterns per key), %zu buckets, %zu bytes, %.1f s\n",
-        output.c_str(), report.cells, report.cells_with_pattern, report.stars, report.patterns,
+        output.c_str(), report.cells, report.sparse_cells, report.stars, report.patterns,
         report.patterns_generated, report.keys, report.max_patterns_per_key, report.buckets,
         report.bytes, seconds);
   } catch (const std::exception& e) {

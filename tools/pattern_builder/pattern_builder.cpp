@@ -56,13 +56,14 @@ void check_options(const PatternBuildOptions& o) {
 // `count`, as indices into `cone` (brightest first, the cone searched with the blend margin).
 std::size_t select_cell_stars(std::span<const catalog::CatalogStar> cone,
                               const Eigen::Vector3d& centre, const PatternBuildOptions& o,
+                              double radius_deg, double mag_limit,
                               std::vector<std::size_t>& selected, PatternBuildReport& report) {
   selected.clear();
-  const double min_cos = std::cos(o.cell_radius_deg * kRadPerDeg);
+  const double min_cos = std::cos(radius_deg * kRadPerDeg);
   const double blend_chord = 2.0 * std::sin(0.5 * o.blend_separation_arcsec * kRadPerArcsec);
   for (std::size_t i = 0; i < cone.size() && selected.size() < o.stars_per_cell; ++i) {
     const catalog::CatalogStar& s = cone[i];
-    if (s.vmag > o.mag_limit) break;
+    if (s.vmag > mag_limit) break;
     const Eigen::Vector3d dir = catalog::dir_icrs(s);
     if (dir.dot(centre) < min_cos) continue;
     bool blended = false;
@@ -123,7 +124,8 @@ std::vector<std::byte> build_pattern_database(const catalog::CatalogView& catalo
   report.cells = static_cast<std::size_t>(
       std::ceil(4.0 * std::numbers::pi / (0.5 * std::sqrt(3.0) * spacing_rad * spacing_rad)));
   const double search_radius_rad =
-      options.cell_radius_deg * kRadPerDeg + options.blend_separation_arcsec * kRadPerArcsec;
+      std::max(options.cell_radius_deg, options.sparse_cell_radius_deg) * kRadPerDeg +
+      options.blend_separation_arcsec * kRadPerArcsec;
 
   std::vector<Pattern> patterns;
   std::vector<catalog::CatalogStar> cone(kMaxConeStars);
@@ -133,9 +135,18 @@ std::vector<std::byte> build_pattern_database(const catalog::CatalogView& catalo
     const auto found = catalog.cone_search(centre, search_radius_rad, cone);
     if (!found) throw std::runtime_error("pattern builder: cone search refused");
     const std::span<const catalog::CatalogStar> stars(cone.data(), found->count);
-    if (select_cell_stars(stars, centre, options, selected, report) < 4) continue;
-    ++report.cells_with_pattern;
-    add_cell_patterns(stars, selected, options, patterns);
+    const bool sparse = select_cell_stars(stars, centre, options, options.cell_radius_deg,
+                                          options.mag_limit, selected, report) < 4 ||
+                        stars[selected.back()].vmag > options.bright_mag_limit;
+    if (selected.size() >= 4) add_cell_patterns(stars, selected, options, patterns);
+    // Where the brightest stars of the cell reach the faint end, also the patterns of the
+    // brightest stars to bright_mag_limit in a wider disc: a frame that does not detect the
+    // faintest stars still finds patterns there.
+    if (sparse && select_cell_stars(stars, centre, options, options.sparse_cell_radius_deg,
+                                    options.bright_mag_limit, selected, report) >= 4) {
+      ++report.sparse_cells;
+      add_cell_patterns(stars, selected, options, patterns);
+    }
     // Neighbouring cells repeat most patterns: deduplicate as the list grows.
     if (patterns.size() > (std::size_t{1} << 24)) {
       std::sort(patterns.begin(), patterns.end());

@@ -23,18 +23,23 @@ struct PatternBuildOptions {
   double cell_radius_deg = 0.6;
   std::uint32_t stars_per_cell = 6;  // brightest stars of a cell that form patterns
   double mag_limit = 10.5;           // faintest pattern star
+  // Sparse cells (whose brightest stars reach fainter than bright_mag_limit) also get the
+  // patterns of their brightest stars to bright_mag_limit within the wider sparse radius, for
+  // frames that do not detect the faintest stars.
+  double bright_mag_limit = 10.0;
+  double sparse_cell_radius_deg = 0.85;
   // Stars closer than this to a star less than kBlendMagnitudes fainter or brighter blend into
   // one detection: neither is a pattern star.
   double blend_separation_arcsec = 40.0;
   double min_edge_deg = 0.25;  // a pattern's longest edge: shorter ones constrain too weakly
-  double max_edge_deg = 1.2;
+  double max_edge_deg = 1.7;
   std::uint32_t ratio_bins = 64;
   double patterns_per_bucket = 2.0;  // mean bucket occupancy (sets the bucket count)
 };
 
 struct PatternBuildReport {
   std::size_t cells = 0;
-  std::size_t cells_with_pattern = 0;  // cells with at least four pattern stars
+  std::size_t sparse_cells = 0;        // cells that also gave patterns of the wider disc
   std::size_t patterns_generated = 0;  // before deduplication
   std::size_t patterns = 0;
   std::size_t stars = 0;
