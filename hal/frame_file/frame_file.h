@@ -73,7 +73,8 @@ HalError write_pgm(const char* path, const FrameView& frame, std::uint32_t maxva
 HalError write_fits(const char* path, const FrameView& frame, const FrameSite* site = nullptr);
 
 // Parses an ISO 8601 UTC instant "YYYY-MM-DD[THH:MM:SS[.fraction]][Z]" (as in FITS DATE-OBS)
-// into ns since 1970 (leap seconds fold into the next second). kInvalidArgument if malformed.
+// into ns since 1970 (leap seconds fold into the next second). kInvalidArgument if malformed
+// or outside what int64 ns hold (after 2262-04-11T23:47:16.854775807, before about 1677-09-21).
 HalError parse_iso_utc(std::string_view text, std::int64_t& unix_ns);
 
 // Formats ns since 1970 as "YYYY-MM-DDTHH:MM:SS.ffffffZ" (microseconds, truncated toward the

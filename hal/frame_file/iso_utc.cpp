@@ -85,7 +85,13 @@ HalError parse_iso_utc(std::string_view text, std::int64_t& unix_ns) {
 
   const std::int64_t seconds = days_since_1970(year, month, day) * kSecondsPerDay +
                                std::int64_t{hour} * 3600 + std::int64_t{minute} * 60 + second;
-  unix_ns = seconds * kNsPerSecond + fraction_ns;
+  // Nanoseconds since 1970 in 64 bits reach only the years 1677..2262.
+  std::int64_t ns = 0;
+  if (__builtin_mul_overflow(seconds, kNsPerSecond, &ns) ||
+      __builtin_add_overflow(ns, fraction_ns, &ns)) {
+    return HalError::kInvalidArgument;
+  }
+  unix_ns = ns;
   return HalError::kNone;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -303,6 +304,20 @@ TEST(IsoUtc, ParsesAndFormats) {
   for (const char* bad : {"", "2011-13-01", "2023-02-29", "2011-12-14T24:00:00", "2011-12-14T1:2:3",
                           "2011-12-14T11:53:39.", "2011-12-14T11:53:39Zjunk", "14/12/11"}) {
     EXPECT_EQ(parse_iso_utc(bad, ns), HalError::kInvalidArgument) << bad;
+  }
+}
+
+// Found by fits_fuzzer: a DATE-OBS in the year 4022 overflowed the int64 ns (undefined
+// behaviour); years up to 9999 are well-formed, so the range is checked, not the syntax.
+TEST(IsoUtc, RefusesInstantsBeyondTheNanosecondRange) {
+  std::int64_t ns = 0;
+  ASSERT_EQ(parse_iso_utc("2262-04-11T23:47:16.854775807", ns), HalError::kNone);
+  EXPECT_EQ(ns, std::numeric_limits<std::int64_t>::max());
+  ns = 7;
+  for (const char* bad : {"2262-04-11T23:47:16.854775808", "2262-04-12", "4022-12-14T11:53:39.218",
+                          "9999-12-31T23:59:60.999999999Z", "0001-01-01", "1677-01-01"}) {
+    EXPECT_EQ(parse_iso_utc(bad, ns), HalError::kInvalidArgument) << bad;
+    EXPECT_EQ(ns, 7) << bad;
   }
 }
 
