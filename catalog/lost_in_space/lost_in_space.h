@@ -62,7 +62,7 @@ struct LostInSpaceConfig {
   double pattern_tolerance_px = 1.5;
   // Brightest detections that form patterns (<= kMaxLostInSpacePatternDetections).
   std::size_t pattern_detections = 24;
-  std::size_t min_matches = 8;  // the four pattern stars included
+  std::size_t min_matches = 6;  // the four pattern stars included
   double max_false_match_probability = 1e-6;
   std::size_t max_hypotheses = 100000;  // attitude hypotheses verified, at most
 
