@@ -62,7 +62,8 @@ testing::ConeSource pointed_sky(const CatalogView& view, const Eigen::Vector3d& 
 testing::ConeSource fainter_stars_undetected(testing::ConeSource sky, double vmag_limit) {
   return [sky = std::move(sky), vmag_limit](const Eigen::Vector3d& centre, double radius_rad) {
     std::vector<CatalogCandidate> stars = sky(centre, radius_rad);
-    std::erase_if(stars, [&](const CatalogCandidate& s) { return static_cast<double>(s.vmag) > vmag_limit; });
+    std::erase_if(
+        stars, [&](const CatalogCandidate& s) { return static_cast<double>(s.vmag) > vmag_limit; });
     return stars;
   };
 }
@@ -219,9 +220,10 @@ TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {
   // Frames of a uniform random star field with the sky's magnitude distribution (right density,
   // wrong stars), and frames of detections scattered uniformly with random brightness.
   std::mt19937_64 rng(94);
-  const int frames = frame_count(100) / 2;
+  const int frames = frame_count(40) / 2;  // each refusal searches every pattern
   const testing::FrameSpec spec = lost_in_space_spec();
   int accepted = 0;
+  std::size_t hypotheses = 0;
   std::vector<double> solve_ms;
   for (int f = 0; f < 2 * frames; ++f) {
     std::vector<Detection> detections;
@@ -242,6 +244,7 @@ TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {
     solve_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
             .count());
+    hypotheses += out->hypotheses_tested;
     if (status) {
       ++accepted;
       continue;
@@ -249,8 +252,11 @@ TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {
     EXPECT_EQ(status.error(), LostInSpaceError::kInsufficientEvidence);
   }
   std::sort(solve_ms.begin(), solve_ms.end());
-  std::printf("not the sky: %d frames, %d accepted; refusal median %.1f ms, max %.1f ms\n",
-              2 * frames, accepted, solve_ms[solve_ms.size() / 2], solve_ms.back());
+  std::printf(
+      "not the sky: %d frames, %d accepted, %.1f hypotheses verified per frame; refusal median "
+      "%.1f ms, max %.1f ms\n",
+      2 * frames, accepted, static_cast<double>(hypotheses) / (2 * frames),
+      solve_ms[solve_ms.size() / 2], solve_ms.back());
   EXPECT_EQ(accepted, 0);
 }
 
