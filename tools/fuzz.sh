@@ -9,12 +9,16 @@ cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_COMPILER=clang++ -DZENITH_BUILD_FUZZERS=ON \
   -DZENITH_BUILD_TOOLS=OFF -DZENITH_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build build/fuzz --target zenith_fuzzers -j2
-for fuzzer in nmea_fuzzer command_fuzzer store_fuzzer; do
+# The longest input each target's mutations may grow to, bytes (a FITS file is at least two
+# 2880-byte blocks; the catalog fuzzer fixes the CRCs of images up to 4096 bytes).
+declare -A max_len=([nmea_fuzzer]=256 [command_fuzzer]=256 [store_fuzzer]=256
+  [pgm_fuzzer]=1024 [fits_fuzzer]=11520 [catalog_fuzzer]=4096)
+for fuzzer in nmea_fuzzer command_fuzzer store_fuzzer pgm_fuzzer fits_fuzzer catalog_fuzzer; do
   echo "== $fuzzer (${seconds} s)"
   work=build/fuzz/corpus/$fuzzer
   mkdir -p "$work"
   status=0
-  "build/fuzz/tests/fuzz/$fuzzer" -max_total_time="$seconds" -max_len=256 -timeout=10 \
+  "build/fuzz/tests/fuzz/$fuzzer" -max_total_time="$seconds" -max_len="${max_len[$fuzzer]}" -timeout=10 \
     -print_final_stats=1 -artifact_prefix="build/fuzz/$fuzzer-" \
     "$work" "tests/fuzz/corpus/$fuzzer" >"build/fuzz/$fuzzer.log" 2>&1 || status=$?
   grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb|#[0-9]+ +DONE|SUMMARY)' \
