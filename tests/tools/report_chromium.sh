@@ -101,6 +101,31 @@ print(f"report: {len(html)} bytes, {detected} detected / {identified} identified
       f"markers, RMS {rms['ra']:.2f}\" RA {rms['dec']:.2f}\" Dec, change vs previous {shift:.2f}\"")
 PY
 
+# The previous calibration as the sensor tells it: a saved $PZEN,CAL,GET answer (made here from
+# the first result in the daemon's parameter order) compares like the record it came from.
+python3 - "$work/first.json" > "$work/cal_get.txt" <<'PY'
+import functools, json, sys
+p = json.load(open(sys.argv[1]))["params"]
+def sentence(body): return "$%s*%02X\r" % (body, functools.reduce(lambda a, c: a ^ ord(c), body, 0))
+order = ["a", "b", "c", "d", "e", "f", "k14", "k15", "k16", "k17", "k24", "k25", "k26", "k27"]
+print("> $PZEN,CAL,GET*19")
+print(sentence("PZEN,ACK,CAL.GET,FACTORY,7,14,%d,0.80,0.60,14" % 150))
+for i, name in enumerate(order):
+    print(sentence("PZEN,CAL,PARAM,7,%d,%.10e" % (i, p[name])))
+PY
+"$zenith" report "$work/result.json" -o "$work/cal_get.html" --previous "$work/cal_get.txt" --quiet
+"$zenith" calibrate "${frames[@]}" "${weather[@]}" --quiet --json --previous "$work/cal_get.txt" \
+  > "$work/result_cal_get.json"
+python3 - "$work/result.json" "$work/result_cal_get.json" "$work/cal_get.html" <<'PY'
+import json, sys
+by_record = json.load(open(sys.argv[1]))["comparison"]
+by_transcript = json.load(open(sys.argv[2]))["comparison"]
+assert "CAL,GET transcript (sequence 7)" in by_transcript["kind"], by_transcript["kind"]
+assert abs(by_record["max_shift_arcsec"] - by_transcript["max_shift_arcsec"]) < 0.01
+assert "CAL,GET transcript" in open(sys.argv[3], encoding="utf-8").read()
+print(f"CAL,GET transcript as previous: {by_transcript['max_shift_arcsec']:.2f}\" (record {by_record['max_shift_arcsec']:.2f}\")")
+PY
+
 # Progress: on a terminal the line shows frames done/planned, stars so far and the RMS; through
 # a pipe one line per frame; --quiet prints nothing on stderr.
 script -qec "$zenith calibrate ${frames[*]} ${weather[*]}" /dev/null > "$work/pty.txt"
@@ -111,7 +136,7 @@ grep -q "frame 3/3, [0-9]* stars so far, RMS [0-9.]*\" RA [0-9.]*\" Dec" "$work/
 [ ! -s "$work/quiet.txt" ]
 script -qec "$zenith calibrate ${frames[*]} ${weather[*]} --quiet" /dev/null > "$work/pty_quiet.txt"
 ! grep -q "stars so far" "$work/pty_quiet.txt"
-echo "progress: $(tr '\r' '\n' < "$work/pty.txt" | grep "stars so far" | tail -1)"
+echo "progress: $(tr '\r' '\n' < "$work/pty.txt" | grep "stars so far" | tail -1 | sed 's/\x1b\[K//g')"
 
 # Errors of the report command: what was wrong and what to do, with the exit status.
 expect_error() {  # STATUS TEXT COMMAND...
@@ -136,6 +161,8 @@ expect_error 3 "the calibration failed" "$zenith" report "$work/failed.json" -o 
 expect_error 3 "neither a calibration record" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/garbage.txt"
 expect_error 3 "checksum" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/damaged.zcal"
 expect_error 3 "holds no calibration parameters" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/failed.json"
+head -3 "$work/cal_get.txt" > "$work/cal_get_cut.txt"
+expect_error 3 "incomplete .PZEN,CAL,GET transcript" "$zenith" report "$work/result.json" -o "$work/x.html" --previous "$work/cal_get_cut.txt"
 expect_error 3 "cannot write the report" "$zenith" report "$work/result.json" -o "$work/no/such/dir.html"
 expect_error 2 "output is required" "$zenith" report "$work/result.json"
 expect_error 3 "cannot open the previous calibration" "$zenith" calibrate "${frames[@]}" --previous "$work/missing.zcal"

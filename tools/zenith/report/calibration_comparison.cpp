@@ -2,12 +2,16 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <numbers>
+#include <sstream>
 #include <vector>
 
 #include "calib/calibration.h"
+#include "firmware/protocol/nmea.h"
 #include "hal/frame_file/frame_file.h"
 #include "tools/zenith/calibration_json.h"
 #include "tools/zenith/cli_support.h"
@@ -69,6 +73,60 @@ PreviousCalibration from_json(const std::string& path, const std::vector<char>& 
   return previous;
 }
 
+// A saved terminal transcript of $PZEN,CAL,GET: the ACK (origin, sequence, model, stars, rms,
+// parameter count) and one $PZEN,CAL,PARAM per parameter in the daemon's order a, b, c, d, e,
+// f, k14..k17, k24..k27. Lines that are not verified sentences are skipped.
+PreviousCalibration from_cal_get(const std::string& path, const std::vector<char>& bytes) {
+  namespace protocol = firmware::protocol;
+  static constexpr std::array<const char*, calib::kCovarianceSize> kOrder = {
+      "a", "b", "c", "d", "e", "f", "k14", "k15", "k16", "k17", "k24", "k25", "k26", "k27"};
+  std::map<std::string, double> values;
+  std::uint32_t sequence = 0, count = 0, model = 0, stars = 0;
+  bool have_ack = false;
+  std::istringstream lines(std::string(bytes.begin(), bytes.end()));
+  for (std::string line; std::getline(lines, line);) {
+    // Terminal logs keep the sentence's CR (getline took the LF).
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto begin = line.find('$');
+    if (begin == std::string::npos) continue;
+    const auto parsed = protocol::parse_sentence(std::string_view(line).substr(begin));
+    if (!parsed.ok() || parsed->type != protocol::SentenceType::kPzen) continue;
+    const auto& f = parsed->fields;
+    if (f.size() == 9 && f[0] == "ACK" && f[1] == "CAL.GET") {
+      have_ack = true;
+      values.clear();
+      sequence = protocol::parse_unsigned(f[3]).value_or(0);
+      model = protocol::parse_unsigned(f[4]).value_or(0);
+      stars = protocol::parse_unsigned(f[5]).value_or(0);
+      count = protocol::parse_unsigned(f[8]).value_or(0);
+    } else if (have_ack && f.size() == 5 && f[0] == "CAL" && f[1] == "PARAM" &&
+               protocol::parse_unsigned(f[2]) == sequence) {
+      const auto index = protocol::parse_unsigned(f[3]);
+      if (index && *index < kOrder.size()) {
+        values[kOrder[*index]] = std::strtod(std::string(f[4]).c_str(), nullptr);
+      }
+    }
+  }
+  if (!have_ack || (model != 6 && model != 14) || values.size() != count || count != model) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path + ": an incomplete $PZEN,CAL,GET transcript (need its ACK and all " +
+                           "its CAL,PARAM lines); save the whole answer, or give the record file");
+  }
+  calib::CalibrationParams c;
+  c.model.model = model == 6 ? calib::CalibrationModel::kSixParameter
+                             : calib::CalibrationModel::kFourteenParameter;
+  const std::array<double*, calib::kCovarianceSize> fields = {
+      &c.model.a,   &c.model.b,   &c.model.c,   &c.model.d,   &c.model.e,
+      &c.model.f,   &c.model.k14, &c.model.k15, &c.model.k16, &c.model.k17,
+      &c.model.k24, &c.model.k25, &c.model.k26, &c.model.k27};
+  for (std::size_t i = 0; i < fields.size(); ++i) *fields[i] = values[kOrder[i]];
+  c.stars_used = stars;
+  PreviousCalibration previous{
+      path, "$PZEN,CAL,GET transcript (sequence " + std::to_string(sequence) + ")", c, ""};
+  previous.optics_known = false;
+  return previous;
+}
+
 }  // namespace
 
 calib::CalibrationParams params_from_result(const nlohmann::json& result) {
@@ -94,9 +152,7 @@ calib::CalibrationParams params_from_result(const nlohmann::json& result) {
       c.optics.height_px = o.at("height_px").get<int>();
     }
     c.stars_used = result.value("stars_used", 0u);
-    if (result.contains("residual_rms_px")) {
-      c.rms_px = result["residual_rms_px"].value("radial", 0.0);
-    }
+    c.rms_px = result.value("residual_rms_radial_px", 0.0);
     c.max_corner_sigma_px = result.value("max_corner_sigma_px", 0.0);
   } catch (const nlohmann::json::exception& e) {
     throw CommandError(ExitStatus::kUnreadableInput,
@@ -113,16 +169,21 @@ PreviousCalibration load_previous_calibration(const std::string& path) {
     if (ch == '{') return from_json(path, bytes);
     if (ch != ' ' && ch != '\n' && ch != '\r' && ch != '\t') break;
   }
+  if (std::string(bytes.begin(), bytes.end()).find("$PZEN,ACK,CAL.GET") != std::string::npos) {
+    return from_cal_get(path, bytes);
+  }
   throw CommandError(ExitStatus::kUnreadableInput,
                      path +
-                         ": neither a calibration record (ZCAL) nor a `zenith calibrate "
-                         "--json` result");
+                         ": neither a calibration record (ZCAL), a `zenith calibrate --json` "
+                         "result nor a $PZEN,CAL,GET transcript");
 }
 
 nlohmann::json compare_with_previous(const nlohmann::json& current_result,
                                      const PreviousCalibration& previous) {
   const calib::CalibrationParams current = params_from_result(current_result);
-  const calib::CalibrationParams& before = previous.params;
+  calib::CalibrationParams before = previous.params;
+  // A CAL,GET transcript does not carry the optics: take the ones of this calibration.
+  if (!previous.optics_known) before.optics = current.optics;
   const Eigen::Matrix<double, 2, 4> corners = current.optics.corners_centred_px();
   nlohmann::json points = nlohmann::json::array();
   double max_shift_arcsec = 0.0;
@@ -157,6 +218,7 @@ nlohmann::json compare_with_previous(const nlohmann::json& current_result,
           {"rms_px", before.rms_px},
           {"solved_utc", previous.solved_utc},
           {"same_optics", before.optics == current.optics},
+          {"optics_known", previous.optics_known},
           {"points", points},
           {"max_shift_arcsec", max_shift_arcsec},
           {"params", params}};

@@ -11,18 +11,21 @@
 
 namespace zenith::tools {
 
-// An earlier calibration: from a `zenith calibrate --json` result or from a 256-byte
-// calibration record (`zenith calibrate -o`, the record the flash store holds).
+// An earlier calibration: from a `zenith calibrate --json` result, a 256-byte calibration
+// record (`zenith calibrate -o`, the record the flash store holds) or a saved terminal
+// transcript of the sensor's answer to $PZEN,CAL,GET.
 struct PreviousCalibration {
   std::string path;
-  std::string kind;  // "calibrate JSON result" or "calibration record"
+  std::string kind;  // "calibrate JSON result", "calibration record" or a CAL,GET transcript
   calib::CalibrationParams params;
-  std::string solved_utc;  // empty when unknown
+  std::string solved_utc;    // empty when unknown
+  bool optics_known = true;  // false: a CAL,GET transcript, compared with this one's optics
 };
 
-// Reads `path`, telling the two kinds apart by their first bytes. CommandError kUnreadableInput
-// for a missing or unreadable file, a file of neither kind, a damaged record (the record
-// reader's reason) or a JSON result that holds no solution.
+// Reads `path`, telling the kinds apart by their first bytes (a transcript by its CAL.GET
+// answer). CommandError kUnreadableInput for a missing or unreadable file, a file of no known
+// kind, a damaged record (the record reader's reason), a JSON result that holds no solution or
+// an incomplete transcript.
 PreviousCalibration load_previous_calibration(const std::string& path);
 
 // The calibration of a `zenith calibrate --json` result (params, model, optics).

@@ -81,7 +81,7 @@ std::string summary_cards(const json& r) {
                                          std::to_string(r.value("stars_rejected", 0)));
   s += card("RMS Δα / Δδ",
             fixed(rms.value("ra", 0.0), 2) + "″ / " + fixed(rms.value("dec", 0.0), 2) + "″");
-  s += card("RMS radial", fixed(r["residual_rms_px"].value("radial", 0.0), 3) + " px");
+  s += card("RMS radial", fixed(r.value("residual_rms_radial_px", 0.0), 3) + " px");
   s += card("worst corner 1σ", fixed(r.value("max_corner_sigma_px", 0.0), 3) + " px");
   if (r.contains("comparison")) {
     s += card("change vs previous", fixed(r["comparison"].value("max_shift_arcsec", 0.0), 2) + "″");

@@ -93,7 +93,7 @@ std::string verdict_section(const json& r) {
   const double theta =
       std::max(std::abs(number(r, "theta1_deg")), std::abs(number(r, "theta2_deg")));
   const double scale = std::max(std::abs(number(r, "m", 1) - 1), std::abs(number(r, "n", 1) - 1));
-  const double rms = r.contains("residual_rms_px") ? number(r["residual_rms_px"], "radial") : 0.0;
+  const double rms = number(r, "residual_rms_radial_px");
   const std::array<Check, 6> checks = {{
       {"stars kept", calib::InvalidReason::kTooFewStars, fixed(used, 0),
        "≥ " + fixed(number(l, "min_stars"), 0)},
@@ -230,7 +230,11 @@ std::string comparison_section(const json& r) {
       "</code>, model " + std::to_string(c.value("model", 0)) + ", " +
       std::to_string(c.value("stars_used", 0)) + " stars, radial RMS " +
       fixed(number(c, "rms_px"), 3) + " px, solved " + utc_text(c.value("solved_utc", "")) + ".";
-  if (!c.value("same_optics", true)) s += " <b>Its nominal optics differ from this one's.</b>";
+  if (!c.value("optics_known", true)) {
+    s += " Its optics are not in a CAL,GET answer: this calibration's optics are assumed.";
+  } else if (!c.value("same_optics", true)) {
+    s += " <b>Its nominal optics differ from this one's.</b>";
+  }
   s += "</p>\n<p class=\"big\">Largest change at a corner or the centre: <b>" +
        fixed(number(c, "max_shift_arcsec"), 2) +
        "″</b> (the angle between the base-frame directions the two calibrations give the same "

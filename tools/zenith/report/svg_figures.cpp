@@ -100,8 +100,7 @@ double tick_step(double span) {
 }  // namespace
 
 double pick_magnification(const nlohmann::json& result) {
-  const double rms =
-      result.contains("residual_rms_px") ? result["residual_rms_px"].value("radial", 0.05) : 0.05;
+  const double rms = result.value("residual_rms_radial_px", 0.05);
   double best = 1.0;
   for (double decade = 1.0; decade <= 1e5; decade *= 10.0) {
     for (const double m : {1.0, 2.0, 5.0}) {
