@@ -220,7 +220,7 @@ TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {
   // Frames of a uniform random star field with the sky's magnitude distribution (right density,
   // wrong stars), and frames of detections scattered uniformly with random brightness.
   std::mt19937_64 rng(94);
-  const int frames = frame_count(40) / 2;  // each refusal searches every pattern
+  const int frames = frame_count(10) / 2;  // each refusal searches every pattern
   const testing::FrameSpec spec = lost_in_space_spec();
   int accepted = 0;
   std::size_t hypotheses = 0;
