@@ -17,8 +17,22 @@ const char* to_string(PipelineError error) {
       return "the stars could not be identified";
     case PipelineError::kAttitude:
       return "the matched stars do not determine an attitude";
+    case PipelineError::kNoPatternDatabase:
+      return "no pattern database: lost-in-space identification is not available";
   }
   return "unknown pipeline error";
+}
+
+const char* to_string(IdentifiedBy how) {
+  switch (how) {
+    case IdentifiedBy::kPrior:
+      return "prior";
+    case IdentifiedBy::kTracking:
+      return "tracking";
+    case IdentifiedBy::kLostInSpace:
+      return "lost-in-space";
+  }
+  return "unknown";
 }
 
 namespace {
@@ -28,14 +42,36 @@ Eigen::Vector3d unit_from_radec(const catalog::RaDec& p) {
           std::sin(p.dec_rad)};
 }
 
+// A point this far from the boresight along x_cam fixes the roll of a direction's frame.
+constexpr double kRollPointRad = 0.5 * std::numbers::pi / 180.0;
+
 }  // namespace
 
-FramePipeline::FramePipeline(const catalog::CatalogView& catalog, const PipelineConfig& config)
+FramePipeline::FramePipeline(const catalog::CatalogView& catalog, const PipelineConfig& config,
+                             const catalog::PatternDatabaseView* patterns)
     : catalog_(catalog), config_(config), identifier_(config.identifier) {
   camera_.focal_x_px = config.optics.focal_length_x_px();
   camera_.focal_y_px = config.optics.focal_length_y_px();
   camera_.width_px = config.optics.width_px;
   camera_.height_px = config.optics.height_px;
+  if (patterns != nullptr) {
+    patterns_ = *patterns;
+    lost_in_space_.emplace(catalog_, patterns_, config.lost_in_space);
+  }
+}
+
+bool FramePipeline::patterns_match_catalog(const catalog::PatternDatabaseView& patterns,
+                                           const catalog::CatalogView& catalog) {
+  return !patterns.empty() &&
+         patterns.info().catalog_payload_crc32c == catalog.info().payload_crc32c &&
+         patterns.info().catalog_star_count == catalog.info().star_count;
+}
+
+double FramePipeline::field_radius_rad() const {
+  // The field's half diagonal at the shortest focal length, 5% for the focal-length tolerance.
+  return std::atan(0.5 * std::hypot(camera_.width_px, camera_.height_px) /
+                   std::min(camera_.focal_x_px, camera_.focal_y_px)) *
+         1.05;
 }
 
 Status<PipelineError> FramePipeline::load_candidates(const Eigen::Vector3d& boresight_ned,
@@ -58,23 +94,12 @@ Status<PipelineError> FramePipeline::load_candidates(const Eigen::Vector3d& bore
   return Status<PipelineError>::success();
 }
 
-Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
-                                             const FrameContext& context, FrameStars& out) {
-  out.stars.clear();
-  out.detected = 0;
+Result<std::size_t, PipelineError> FramePipeline::detect(const hal::FrameView& frame) {
   const auto centroided = find_centroids(frame, config_.centroid, centroid_workspace_, centroids_);
   if (!centroided.ok()) {
     centroid_error_ = centroided.error();
     return PipelineError::kCentroiding;
   }
-  out.detected = centroids_.stars.size();
-  const auto initialised = places_.init(context.conditions);
-  if (!initialised.ok()) {
-    astrometry_error_ = initialised.error();
-    return PipelineError::kAstrometry;
-  }
-  out.r_eq_from_ned = places_.r_ned_from_apparent().transpose();
-
   std::size_t detection_count = 0;
   for (std::size_t i = 0; i < centroids_.stars.size(); ++i) {
     const Centroid& c = centroids_.stars[i];
@@ -82,15 +107,93 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
     detection_centroid_[detection_count] = static_cast<std::uint16_t>(i);
     detections_[detection_count++] = {c.x_px, c.y_px, c.flux_adu};
   }
-  const std::span<const catalog::Detection> detections(detections_.data(), detection_count);
+  return detection_count;
+}
+
+Status<PipelineError> FramePipeline::solve_lost_in_space(const hal::FrameView& frame,
+                                                         const catalog::SolveDeadline& deadline,
+                                                         std::size_t& detected) {
+  detected = 0;
+  if (!lost_in_space_) return PipelineError::kNoPatternDatabase;
+  const auto count = detect(frame);
+  if (!count.ok()) return count.error();
+  detected = centroids_.stars.size();
+  const auto solved =
+      lost_in_space_->solve({detections_.data(), *count}, camera_, deadline, lost_in_space_result_);
+  if (!solved.ok()) {
+    lost_in_space_error_ = solved.error();
+    return PipelineError::kIdentification;
+  }
+  return Status<PipelineError>::success();
+}
+
+bool FramePipeline::identify_lost_in_space(std::size_t count, const FrameContext& context) {
+  const std::span<const catalog::Detection> detections(detections_.data(), count);
+  const auto solved = lost_in_space_->solve(detections, camera_, context.lost_in_space_deadline,
+                                            lost_in_space_result_);
+  if (!solved.ok()) {
+    lost_in_space_error_ = solved.error();
+    return false;
+  }
+  // The solution is w.r.t. ICRS catalog places; the observed places of its boresight and of a
+  // point along its x_cam give the same camera frame in `ned` (aberration and refraction
+  // included), which tracking then verifies against the observed places of the cone.
+  const Eigen::Matrix3d& r_cam_from_icrs = lost_in_space_result_.r_cam_from_icrs;
+  const Eigen::Vector3d z_icrs = r_cam_from_icrs.row(2).transpose();
+  const Eigen::Vector3d x_icrs = r_cam_from_icrs.row(0).transpose();
+  const Eigen::Vector3d toward_x_icrs =
+      (std::cos(kRollPointRad) * z_icrs + std::sin(kRollPointRad) * x_icrs).normalized();
+  catalog::CatalogStar point;
+  point.epoch_jyear = catalog_.info().epoch_jyear;
+  Eigen::Vector3d dirs_ned[2];
+  const Eigen::Vector3d* dirs_icrs[2] = {&z_icrs, &toward_x_icrs};
+  for (int i = 0; i < 2; ++i) {
+    point.ra_rad = std::atan2(dirs_icrs[i]->y(), dirs_icrs[i]->x());
+    point.dec_rad = std::asin(std::clamp(dirs_icrs[i]->z(), -1.0, 1.0));
+    const auto place = places_.observed(point);
+    if (!place.ok()) {
+      astrometry_error_ = place.error();
+      return false;
+    }
+    dirs_ned[i] = place->dir_ned;
+  }
+  const Eigen::Vector3d z_ned = dirs_ned[0];
+  const Eigen::Vector3d x_ned = (dirs_ned[1] - dirs_ned[1].dot(z_ned) * z_ned).normalized();
+  catalog::TrackingPrediction prediction;
+  prediction.r_cam_from_cat.row(0) = x_ned.transpose();
+  prediction.r_cam_from_cat.row(1) = z_ned.cross(x_ned).transpose();
+  prediction.r_cam_from_cat.row(2) = z_ned.transpose();
+  prediction.focal_scale = lost_in_space_result_.focal_scale;
+  const double radius_rad =
+      field_radius_rad() + config_.identifier.tracking_tolerance_px / camera_.focal_x_px;
+  if (!load_candidates(z_ned, radius_rad).ok()) return false;
+  return identifier_
+      .track({candidates_.data(), candidate_count_}, detections, camera_, prediction,
+             identification_)
+      .ok();
+}
+
+Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
+                                             const FrameContext& context, FrameStars& out) {
+  out.stars.clear();
+  out.detected = 0;
+  const auto count = detect(frame);
+  if (!count.ok()) return count.error();
+  out.detected = centroids_.stars.size();
+  const auto initialised = places_.init(context.conditions);
+  if (!initialised.ok()) {
+    astrometry_error_ = initialised.error();
+    return PipelineError::kAstrometry;
+  }
+  out.r_eq_from_ned = places_.r_ned_from_apparent().transpose();
+  const std::span<const catalog::Detection> detections(detections_.data(), *count);
 
   bool identified = false;
+  IdentifiedBy identified_by = IdentifiedBy::kTracking;
   if (tracking_) {
     // The predicted field plus the tracking tolerance: a small cone, fast.
-    const double radius_rad = std::atan(0.5 * std::hypot(camera_.width_px, camera_.height_px) /
-                                        std::min(camera_.focal_x_px, camera_.focal_y_px)) *
-                                  1.05 +
-                              config_.identifier.tracking_tolerance_px / camera_.focal_x_px;
+    const double radius_rad =
+        field_radius_rad() + config_.identifier.tracking_tolerance_px / camera_.focal_x_px;
     const Eigen::Vector3d boresight_ned = tracked_.r_cam_from_cat.row(2).transpose();
     const auto loaded = load_candidates(boresight_ned, radius_rad);
     if (!loaded.ok()) return loaded.error();
@@ -99,6 +202,7 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
     identified = tracked.ok();
   }
   if (!identified) {
+    identified_by = IdentifiedBy::kPrior;
     catalog::IdentificationPrior prior;
     prior.boresight_cat = context.r_base_from_ned.transpose() * Eigen::Vector3d(0.0, 0.0, -1.0);
     prior.radius_rad = config_.prior_radius_rad;
@@ -109,15 +213,18 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
     const auto found = identifier_.identify({candidates_.data(), candidate_count_}, detections,
                                             camera_, prior, identification_);
     if (!found.ok()) {
-      tracking_ = false;
       ident_error_ = found.error();
-      return PipelineError::kIdentification;
+      identified_by = IdentifiedBy::kLostInSpace;
+      if (!lost_in_space_ || !identify_lost_in_space(*count, context)) {
+        tracking_ = false;
+        return PipelineError::kIdentification;
+      }
     }
   }
   tracking_ = true;
   tracked_.r_cam_from_cat = identification_.r_cam_from_cat;
   tracked_.focal_scale = identification_.focal_scale;
-  out.mode = identification_.mode;
+  out.identified_by = identified_by;
   out.log10_false_match_probability = identification_.log10_false_match_probability;
   out.identification_rms_px = identification_.residual_rms_px;
 
@@ -135,19 +242,73 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
   return Status<PipelineError>::success();
 }
 
-Result<AttitudeEstimate, PipelineError> FramePipeline::attitude(
-    const FrameStars& stars, const calib::CalibrationParams& calibration) {
+double FramePipeline::sigma_rad(float snr) const {
   const double focal_px =
       0.5 * (config_.optics.focal_length_x_px() + config_.optics.focal_length_y_px());
+  const double sigma_px =
+      std::max(config_.centroid_floor_px, config_.psf_sigma_px / std::max(1.0, double{snr}));
+  return sigma_px / focal_px;
+}
+
+Result<AttitudeEstimate, PipelineError> FramePipeline::attitude(
+    const FrameStars& stars, const calib::CalibrationParams& calibration) {
   std::size_t n = 0;
   for (const MatchedStar& s : stars.stars) {
-    const double sigma_px =
-        std::max(config_.centroid_floor_px, config_.psf_sigma_px / std::max(1.0, double{s.snr}));
-    pairs_[n++] = {calibration.base_from_measured(s.measured_px), s.dir_ned, sigma_px / focal_px};
+    pairs_[n++] = {calibration.base_from_measured(s.measured_px), s.dir_ned, sigma_rad(s.snr)};
   }
   const auto estimate = estimate_attitude({pairs_.data(), n});
   if (!estimate.ok()) return PipelineError::kAttitude;
   return *estimate;
+}
+
+Status<PipelineError> FramePipeline::lost_in_space_stars(
+    const catalog::ObservingConditions& conditions, FrameStars& out) {
+  out.stars.clear();
+  out.detected = centroids_.stars.size();
+  out.identified_by = IdentifiedBy::kLostInSpace;
+  out.log10_false_match_probability = lost_in_space_result_.log10_false_match_probability;
+  out.identification_rms_px = lost_in_space_result_.residual_rms_px;
+  const auto initialised = places_.init(conditions);
+  if (!initialised.ok()) {
+    astrometry_error_ = initialised.error();
+    return PipelineError::kAstrometry;
+  }
+  out.r_eq_from_ned = places_.r_ned_from_apparent().transpose();
+  for (const catalog::LostInSpaceMatch& match : lost_in_space_result_.matches) {
+    const auto star = catalog_.star(match.catalog_id);
+    if (!star.ok()) return PipelineError::kCatalogQuery;
+    const auto place = places_.observed(*star);
+    if (!place.ok()) {
+      astrometry_error_ = place.error();
+      return PipelineError::kAstrometry;
+    }
+    const catalog::Detection& d = detections_[match.detection];
+    MatchedStar s;
+    s.catalog_id = match.catalog_id;
+    s.vmag = static_cast<float>(star->vmag);
+    s.snr = centroids_.stars[detection_centroid_[match.detection]].snr;
+    s.measured_px = Eigen::Vector2d(d.x_px, d.y_px);
+    s.dir_ned = place->dir_ned;
+    if (!out.stars.push_back(s)) break;
+  }
+  return Status<PipelineError>::success();
+}
+
+Result<Eigen::Matrix3d, PipelineError> FramePipeline::lost_in_space_r_base_from_icrs(
+    const calib::CalibrationParams& calibration) {
+  std::size_t n = 0;
+  for (const catalog::LostInSpaceMatch& match : lost_in_space_result_.matches) {
+    const auto star = catalog_.star(match.catalog_id);
+    if (!star.ok()) return PipelineError::kCatalogQuery;
+    const catalog::Detection& d = detections_[match.detection];
+    // Wahba's problem is the same in any reference frame: here ICRS takes the place of `ned`.
+    pairs_[n++] = {calibration.base_from_measured(Eigen::Vector2d(d.x_px, d.y_px)),
+                   catalog::dir_icrs(*star),
+                   sigma_rad(centroids_.stars[detection_centroid_[match.detection]].snr)};
+  }
+  const auto estimate = estimate_attitude({pairs_.data(), n});
+  if (!estimate.ok()) return PipelineError::kAttitude;
+  return estimate->r_base_from_ned;
 }
 
 }  // namespace zenith::firmware

@@ -2,14 +2,18 @@
 // (firmware/image), observed places of the catalog cone around the prior (catalog/astrometry),
 // and identification among them around the prior or by tracking the previous frame
 // (catalog/identification). Identification works directly in `ned`, so its attitude is
-// r_cam_from_ned and, for a base at rest, the previous frame's fit is the next prediction. Its
-// output feeds a calibration (StarObservation) or an attitude (StarPair). All working memory (a few
-// MB) is inside the object: create it once at start-up.
+// r_cam_from_ned and, for a base at rest, the previous frame's fit is the next prediction. When
+// tracking and the prior both fail and a pattern database was given, the lost-in-space solver
+// (catalog/lost_in_space) identifies the frame with no prior; its attitude w.r.t. ICRS, turned
+// into `ned`, is verified by tracking against the observed places like any prediction. Its
+// output feeds a calibration (StarObservation) or an attitude (StarPair). All working memory (a
+// few MB, twice that with lost in space) is inside the object: create it once at start-up.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <numbers>
+#include <optional>
 
 #include "calib/calibration_params.h"
 #include "calib/fixed_vector.h"
@@ -18,6 +22,8 @@
 #include "catalog/astrometry.h"
 #include "catalog/catalog.h"
 #include "catalog/identification/star_identifier.h"
+#include "catalog/lost_in_space/lost_in_space.h"
+#include "catalog/lost_in_space/pattern_database.h"
 #include "firmware/attitude/attitude_estimate.h"
 #include "firmware/image/centroid.h"
 #include "hal/camera.h"
@@ -25,19 +31,30 @@
 namespace zenith::firmware {
 
 enum class PipelineError : std::uint8_t {
-  kCentroiding,     // the frame could not be read (size, format)
-  kAstrometry,      // the frame's time, site or weather were rejected
-  kCatalogQuery,    // the cone search around the prior failed
-  kIdentification,  // the stars could not be identified (too few, or not unambiguously)
-  kAttitude,        // the matched stars do not determine an attitude
+  kCentroiding,        // the frame could not be read (size, format)
+  kAstrometry,         // the frame's time, site or weather were rejected
+  kCatalogQuery,       // the cone search around the prior failed
+  kIdentification,     // the stars could not be identified (too few, or not unambiguously)
+  kAttitude,           // the matched stars do not determine an attitude
+  kNoPatternDatabase,  // lost in space asked of a pipeline made without a pattern database
 };
 
 const char* to_string(PipelineError error);
+
+// How a frame's stars were identified.
+enum class IdentifiedBy : std::uint8_t {
+  kPrior,        // searched around the prior's boresight
+  kTracking,     // predicted from the previous frame
+  kLostInSpace,  // no prior: the pattern database
+};
+
+const char* to_string(IdentifiedBy how);
 
 struct PipelineConfig {
   calib::Optics optics;  // nominal optics: identification and uncalibrated attitude
   CentroidConfig centroid;
   catalog::IdentifierConfig identifier;
+  catalog::LostInSpaceConfig lost_in_space;
   double prior_radius_rad = 3.0 * std::numbers::pi / 180.0;  // mounting error covered
   // Centroid error model for attitude weights: sigma = psf_sigma / SNR, never below the floor.
   double psf_sigma_px = 1.0;
@@ -49,6 +66,8 @@ struct FrameContext {
   catalog::ObservingConditions conditions;  // utc = middle of the exposure
   // The base attitude: known (factory calibration on a level base, INS on a ship) or a prior.
   Eigen::Matrix3d r_base_from_ned = Eigen::Matrix3d::Identity();
+  // Time limit of a lost-in-space solve; none: its hypothesis budget alone bounds it.
+  catalog::SolveDeadline lost_in_space_deadline;
 };
 
 struct MatchedStar {
@@ -62,7 +81,7 @@ struct MatchedStar {
 struct FrameStars {
   FixedVector<MatchedStar, kMaxStars> stars;
   std::size_t detected = 0;  // centroids found (after hot-pixel rejection)
-  catalog::IdentificationMode mode = catalog::IdentificationMode::kPrior;
+  IdentifiedBy identified_by = IdentifiedBy::kPrior;
   double log10_false_match_probability = 0.0;
   double identification_rms_px = 0.0;
   Eigen::Matrix3d r_eq_from_ned = Eigen::Matrix3d::Identity();  // apparent equatorial of date
@@ -70,17 +89,48 @@ struct FrameStars {
 
 class FramePipeline {
  public:
-  FramePipeline(const catalog::CatalogView& catalog, const PipelineConfig& config);
+  // `catalog` (and `patterns`, when given) must outlive the pipeline. Without a pattern
+  // database there is no lost-in-space fallback. `patterns` must have been built from
+  // `catalog` (see patterns_match_catalog).
+  FramePipeline(const catalog::CatalogView& catalog, const PipelineConfig& config,
+                const catalog::PatternDatabaseView* patterns = nullptr);
+
+  // Whether a pattern database was built from this catalog (its payload CRC and star count).
+  static bool patterns_match_catalog(const catalog::PatternDatabaseView& patterns,
+                                     const catalog::CatalogView& catalog);
+  bool has_lost_in_space() const { return lost_in_space_.has_value(); }
 
   // Centroids and identifies the stars of `frame` and attaches their observed places. Tracks
   // from the previous successful frame when there is one, else searches around the prior (the
-  // base normal of context.r_base_from_ned).
+  // base normal of context.r_base_from_ned), else (with a pattern database) solves lost in
+  // space.
   Status<PipelineError> process(const hal::FrameView& frame, const FrameContext& context,
                                 FrameStars& out);
+
+  // Lost in space without site or time: centroids `frame` and solves it with no prior into
+  // lost_in_space_result() (attitude w.r.t. ICRS catalog places). kNoPatternDatabase without a
+  // database, kCentroiding, or kIdentification when the solver refuses
+  // (last_lost_in_space_error()). `detected` is the number of centroids found. Tracking is not
+  // changed.
+  Status<PipelineError> solve_lost_in_space(const hal::FrameView& frame,
+                                            const catalog::SolveDeadline& deadline,
+                                            std::size_t& detected);
+
+  // The matched stars of the last successful solve_lost_in_space() with their observed places
+  // at `conditions` (the frame's time and site), as process() gives them: attitude() takes
+  // them. kAstrometry when the conditions are rejected or a star is below the horizon.
+  Status<PipelineError> lost_in_space_stars(const catalog::ObservingConditions& conditions,
+                                            FrameStars& out);
 
   // Attitude of the base from matched stars, applying `calibration` to the centroids.
   Result<AttitudeEstimate, PipelineError> attitude(const FrameStars& stars,
                                                    const calib::CalibrationParams& calibration);
+
+  // Attitude of the base w.r.t. ICRS (catalog places) from the last successful
+  // solve_lost_in_space(), applying `calibration` to the centroids (the default calibration is
+  // the nominal mounting): r_base_from_icrs. Needs no time or site.
+  Result<Eigen::Matrix3d, PipelineError> lost_in_space_r_base_from_icrs(
+      const calib::CalibrationParams& calibration);
 
   // Forget the previous frame: the next one is identified from the prior.
   void reset_tracking() { tracking_ = false; }
@@ -89,6 +139,10 @@ class FramePipeline {
   CentroidError last_centroid_error() const { return centroid_error_; }
   catalog::IdentificationError last_identification_error() const { return ident_error_; }
   catalog::AstrometryError last_astrometry_error() const { return astrometry_error_; }
+  catalog::LostInSpaceError last_lost_in_space_error() const { return lost_in_space_error_; }
+  // The last lost-in-space solution (valid after process() identified by kLostInSpace or a
+  // successful solve_lost_in_space()).
+  const catalog::LostInSpaceResult& lost_in_space_result() const { return lost_in_space_result_; }
   const CentroidResult& centroids() const { return centroids_; }
 
  private:
@@ -101,12 +155,23 @@ class FramePipeline {
   catalog::ObservedPlaceContext places_;
   catalog::Identification identification_;
   Status<PipelineError> load_candidates(const Eigen::Vector3d& boresight_ned, double radius_rad);
+  // Centroids into centroids_ and the usable ones into detections_; the detection count.
+  Result<std::size_t, PipelineError> detect(const hal::FrameView& frame);
+  // Lost in space for detections_[0, count), verified by tracking in `ned`: true when
+  // identification_ holds the result.
+  bool identify_lost_in_space(std::size_t count, const FrameContext& context);
+  double field_radius_rad() const;
+  double sigma_rad(float snr) const;
 
   std::array<catalog::CatalogStar, catalog::kMaxCandidates> cone_{};
   std::array<catalog::CatalogCandidate, catalog::kMaxCandidates> candidates_{};
   std::array<catalog::Detection, kMaxStars> detections_{};
   std::array<std::uint16_t, kMaxStars> detection_centroid_{};  // centroid index of a detection
   std::array<StarPair, kMaxStars> pairs_{};
+  catalog::PatternDatabaseView patterns_;
+  std::optional<catalog::LostInSpaceSolver> lost_in_space_;
+  catalog::LostInSpaceResult lost_in_space_result_;
+  catalog::LostInSpaceError lost_in_space_error_{};
   bool tracking_ = false;
   catalog::TrackingPrediction tracked_;
   std::size_t candidate_count_ = 0;
