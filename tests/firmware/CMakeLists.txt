@@ -35,3 +35,28 @@ if(TARGET zenithd AND TARGET zenith_catalog_default)
   target_compile_definitions(daemon_heap_tests PRIVATE ZENITH_CATALOG_FILE="${zenith_catalog_file}")
   add_dependencies(daemon_heap_tests zenith_catalog_default)
 endif()
+# Zero allocations per frame of the zenithd program itself: a simulated run of N and of 2N
+# frames must allocate equally often (zenithd_heap_frames.sh), counted by allocation_counter.cpp
+# linked into a copy of zenithd, and on the host also by valgrind on zenithd as shipped. ASan
+# owns malloc, so under ASan the counter cannot be linked (daemon_heap_tests covers that build).
+if(TARGET zenithd AND TARGET zenith_catalog_default)
+  set(zenith_heap_frames ${CMAKE_CURRENT_SOURCE_DIR}/zenithd_heap_frames.sh)
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")
+    add_test(NAME daemon_heap.zenithd_frames_n_vs_2n COMMAND sh -c
+      "echo 'skipped: ASan replaces malloc, the allocation counter cannot be linked'; exit 77")
+    set_tests_properties(daemon_heap.zenithd_frames_n_vs_2n PROPERTIES SKIP_RETURN_CODE 77)
+  else()
+    get_target_property(zenithd_libraries zenithd LINK_LIBRARIES)
+    add_executable(zenithd_heap_count ${PROJECT_SOURCE_DIR}/firmware/daemon/main.cpp
+      allocation_counter.cpp)
+    target_link_libraries(zenithd_heap_count PRIVATE ${zenithd_libraries})
+    add_dependencies(zenithd_heap_count zenith_catalog_default)
+    add_test(NAME daemon_heap.zenithd_frames_n_vs_2n COMMAND ${zenith_heap_frames} counter 3
+      $<TARGET_FILE:zenithd_heap_count> ${zenith_catalog_file} ${CMAKE_CROSSCOMPILING_EMULATOR})
+  endif()
+  find_program(ZENITH_VALGRIND valgrind)
+  if(ZENITH_VALGRIND AND NOT CMAKE_CROSSCOMPILING AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    add_test(NAME daemon_heap.zenithd_valgrind_n_vs_2n COMMAND ${zenith_heap_frames} valgrind 2
+      $<TARGET_FILE:zenithd> ${zenith_catalog_file})
+  endif()
+endif()
