@@ -92,6 +92,16 @@ others = [m.start() for m in re.finditer("http", html)]
 assert all(html.startswith("http://www.w3.org/2000/svg", i) for i in others), "external reference"
 assert html.count("data:image/bmp;base64,") == result["frames"]
 
+# The 1-sigma of eq. 9 by propagation: theta1 from a (x axis) and d (y axis), which the
+# solver fits independently (no cross covariance), and likewise theta2 from b and e.
+import math
+p, sp, ax = result["params"], result["param_sigma"], result["axes_sigma"]
+m2, n2 = (1 + p["a"]) ** 2 + p["d"] ** 2, (1 + p["e"]) ** 2 + p["b"] ** 2
+theta1 = math.hypot(p["d"] / m2 * sp["a"], (1 + p["a"]) / m2 * sp["d"])
+theta2 = math.hypot((1 + p["e"]) / n2 * sp["b"], p["b"] / n2 * sp["e"])
+for got, want in ((ax["theta1_deg"], math.degrees(theta1)), (ax["theta2_deg"], math.degrees(theta2))):
+    assert abs(got - want) <= 1e-9 + 1e-6 * want, (got, want)
+
 # calibrate --report writes the same page; against itself nothing changed.
 assert from_calibrate == html
 assert "Largest change at a corner or the centre: <b>0.00″" in self_html
@@ -125,6 +135,18 @@ assert abs(by_record["max_shift_arcsec"] - by_transcript["max_shift_arcsec"]) < 
 assert "CAL,GET transcript" in open(sys.argv[3], encoding="utf-8").read()
 print(f"CAL,GET transcript as previous: {by_transcript['max_shift_arcsec']:.2f}\" (record {by_record['max_shift_arcsec']:.2f}\")")
 PY
+
+# A calibration that is not valid (the base heading entered 15 deg wrong turns the camera
+# 12 deg, beyond the 10 deg limit): exit 4, no record, and a report that says why.
+set +e
+"$zenith" calibrate "${frames[@]}" "${weather[@]}" --base-attitude 15,0,0 --quiet --json \
+  -o "$work/bad.zcal" --report "$work/bad.html" > "$work/bad.json" 2> "$work/bad.err"
+status=$?
+set -e
+[ "$status" -eq 4 ] && [ ! -e "$work/bad.zcal" ] && grep -q "bad.zcal was not written" "$work/bad.err"
+grep -q "NOT VALID" "$work/bad.html"
+grep -q "axis rotation |theta| above the limit" "$work/bad.html"
+grep -q "check the fiducial alignment" "$work/bad.html"
 
 # Progress: on a terminal the line shows frames done/planned, stars so far and the RMS; through
 # a pipe one line per frame; --quiet prints nothing on stderr.
@@ -174,12 +196,14 @@ if ! command -v chromium > /dev/null; then
   exit 77
 fi
 # --no-sandbox: tests may run as root, where Chromium's sandbox refuses to start. The host
-# resolver rule makes every name lookup fail, so nothing can be fetched even by accident.
+# resolver rule makes every name lookup fail, so nothing can be fetched even by accident. The
+# window is tall enough for the whole page of this test (about 11 000 px): one render shows the
+# quiver plots, the figures and every table.
 DBUS_SESSION_BUS_ADDRESS=disabled: timeout 60 chromium --headless --no-sandbox --disable-gpu \
   --hide-scrollbars --no-first-run --no-default-browser-check --disable-extensions \
   --disable-background-networking --disable-component-update --disable-sync \
   --disable-default-apps --host-resolver-rules="MAP * ~NOTFOUND" \
-  --user-data-dir="$work/chromium-profile" --window-size=1400,4000 \
+  --user-data-dir="$work/chromium-profile" --window-size=1400,12000 \
   --screenshot="$out/report.png" "file://$out/report.html" > "$work/chromium.log" 2>&1 || {
   cat "$work/chromium.log"; exit 1; }
 python3 - "$out/report.png" <<'PY'
@@ -187,9 +211,9 @@ import struct, sys
 png = open(sys.argv[1], "rb").read()
 assert png[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
 width, height = struct.unpack(">II", png[16:24])
-assert (width, height) == (1400, 4000), (width, height)
-# A blank or error page compresses to a few kB; the frames, plots and tables to hundreds.
-assert len(png) > 200_000, len(png)
+assert (width, height) == (1400, 12000), (width, height)
+# A blank or error page compresses to a few kB; the frames, plots and tables to megabytes.
+assert len(png) > 500_000, len(png)
 print(f"screenshot: {sys.argv[1]} {width}x{height}, {len(png)} bytes")
 PY
 echo "report in chromium ok"

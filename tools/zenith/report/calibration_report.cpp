@@ -43,6 +43,7 @@ tr.rejected td { color: #b91c1c; background: #fef2f2; }
 table.checks tr.fail td { background: #fee2e2; }
 table.checks tr.pass td:last-child { color: #15803d; }
 .cols { display: flex; flex-wrap: wrap; gap: 28px; align-items: flex-start; }
+.cols > div { flex: 1 1 420px; min-width: 0; }
 .frames { display: grid; grid-template-columns: repeat(auto-fill, minmax(560px, 1fr)); gap: 18px; }
 figure { margin: 8px 0 16px; }
 figure.wide { max-width: 940px; margin-left: auto; margin-right: auto; }

@@ -236,9 +236,11 @@ std::string per_star_svg(const nlohmann::json& result, const std::string& key,
          "\" stroke=\"#e69f00\" stroke-width=\"1.5\" "
          "stroke-dasharray=\"6,4\"/>";
   }
-  s += "<text x=\"" + n1(left + w - 4) + "\" y=\"" + n1(yv(rms) - 4) +
-       "\" font-size=\"12\" text-anchor=\"end\" fill=\"#b45309\">±RMS " + fixed(rms, 2) +
-       "\"</text>";
+  // Above the plot box: inside it the label would cover the bars.
+  s += "<text x=\"" + n1(left + w) + "\" y=\"" + n1(top - 6) +
+       "\" font-size=\"12\" text-anchor=\"end\" fill=\"#b45309\">dashed: ±RMS of the kept "
+       "stars, " +
+       fixed(rms, 2) + "″</text>";
   s += "<text x=\"" + n1(left + w / 2) + "\" y=\"" + n1(top + h + 34) +
        "\" font-size=\"13\" text-anchor=\"middle\" fill=\"#374151\">star i (table order; " +
        "orange: rejected as outlier)</text>";
