@@ -156,12 +156,15 @@ AxisSigma axis_sigma(const calib::ModelParams& p, const calib::ParameterCovarian
   return s;
 }
 
-nlohmann::json software_json() {
+std::string software_version_text() {
   const std::string git = ZENITH_GIT_DESCRIBE;
-  return {{"version", ZENITH_VERSION},
-          {"git", git},
-          {"text", std::string("zenith ") + ZENITH_VERSION +
-                       (git.empty() ? " (not built from a git checkout)" : " (git " + git + ")")}};
+  return std::string("zenith ") + ZENITH_VERSION +
+         (git.empty() ? " (not built from a git checkout)" : " (git " + git + ")");
+}
+
+nlohmann::json software_json() {
+  return {
+      {"version", ZENITH_VERSION}, {"git", ZENITH_GIT_DESCRIBE}, {"text", software_version_text()}};
 }
 
 nlohmann::json calibration_json(const calib::CalibrationSolution& s, int model,

@@ -63,6 +63,9 @@ AxisSigma axis_sigma(const calib::ModelParams& params, const calib::ParameterCov
 // {"version", "git", "text"}: the software that made a document.
 nlohmann::json software_json();
 
+// "zenith 0.1.0 (git <describe>)", or "(not built from a git checkout)": `zenith --version`.
+std::string software_version_text();
+
 // The corner names in the order of calib::Optics::corners_centred_px (rows run down the image).
 inline constexpr std::array<const char*, 4> kCornerNames = {"top-left", "top-right", "bottom-left",
                                                             "bottom-right"};

@@ -3,12 +3,14 @@
 #include <cstdio>
 #include <exception>
 
+#include "tools/zenith/calibration_json.h"
 #include "tools/zenith/cli_support.h"
 #include "tools/zenith/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Zenith star sensor host tool"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", zenith::tools::software_version_text());
   zenith::tools::register_catalog_command(app);
   zenith::tools::register_simulate_command(app);
   zenith::tools::register_calibrate_command(app);
