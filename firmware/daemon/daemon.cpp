@@ -88,14 +88,17 @@ const char* to_string(DaemonState state) {
 }
 
 Daemon::Daemon(const catalog::CatalogView& catalog, hal::Camera& camera, hal::SerialPort& serial,
-               hal::Flash& flash, const hal::Clock& clock, const DaemonConfig& config)
+               hal::Flash& flash, const hal::Clock& clock, const DaemonConfig& config,
+               const catalog::PatternDatabaseView* patterns)
     : catalog_(catalog),
       camera_(camera),
       serial_(serial),
       clock_(clock),
       config_(config),
       store_(flash),
-      pipeline_(catalog_, config.pipeline) {
+      pipeline_(catalog_, config.pipeline, patterns) {
+  deadline_.clock = &clock_;
+  deadline_.limit_ns = static_cast<std::int64_t>(config.lost_in_space_deadline_s * 1e9);
   const calib::Optics& o = config.pipeline.optics;
   settings_.optics.focal_length_mm = o.focal_length_mm;
   settings_.optics.pixel_pitch_x_um = o.pixel_pitch_x_mm * 1000.0;
@@ -129,6 +132,13 @@ Status<DaemonError> Daemon::start() {
 }
 
 void Daemon::stop() { camera_.stop(); }
+
+bool Daemon::Deadline::expired(const void* self) {
+  const auto* d = static_cast<const Deadline*>(self);
+  const std::int64_t now_ns = d->clock->monotonic_ns();
+  if (d->at_monotonic_ns == 0) d->at_monotonic_ns = now_ns + d->limit_ns;
+  return now_ns >= d->at_monotonic_ns;
+}
 
 StepOutcome Daemon::step() {
   // In a camera fault the serial wait paces the restarts.
@@ -501,6 +511,8 @@ void Daemon::process_frame(const hal::FrameView& frame) {
   // working with ERFA's best guess (no further leap seconds) rather than stopping.
   c.accept_dubious_year = true;
   context.r_base_from_ned = prior_r_base_from_ned();
+  deadline_.at_monotonic_ns = 0;
+  context.lost_in_space_deadline = {&Deadline::expired, &deadline_};
 
   const auto processed = pipeline_.process(frame, context, stars_);
   if (!processed.ok()) {
@@ -516,6 +528,14 @@ void Daemon::process_frame(const hal::FrameView& frame) {
     return;
   }
   consecutive_identification_failures_ = 0;
+  if (stars_.identified_by == IdentifiedBy::kLostInSpace) {
+    ++counters_.lost_in_space;
+    // An event when it ends a search (start-up, lost); tracking follows on the next frames.
+    if (state_ != DaemonState::kTracking) {
+      log_event("identified lost in space: %u stars, log10 P(false) %.0f",
+                static_cast<unsigned>(stars_.stars.size()), stars_.log10_false_match_probability);
+    }
+  }
 
   const auto attitude = pipeline_.attitude(stars_, params_);
   if (attitude.ok()) {

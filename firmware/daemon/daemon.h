@@ -62,6 +62,7 @@ struct DaemonCounters {
   std::uint64_t output_errors = 0;            // sentences that could not be sent
   std::uint64_t calibrations_stored = 0;
   std::uint64_t calibrations_failed = 0;  // invalid, failed to solve or store, or aborted
+  std::uint64_t lost_in_space = 0;        // frames identified lost in space (no prior)
 };
 
 struct DaemonConfig {
@@ -74,6 +75,9 @@ struct DaemonConfig {
   std::uint32_t max_failed_restarts = 10;  // then step() says kCameraLost
   // An INS attitude is the base attitude of a frame when its time is this close to the frame's.
   double max_ins_offset_s = 0.5;
+  // Time limit of a lost-in-space solve (after tracking and the prior failed), from its first
+  // deadline poll (monotonic clock): half the frame period leaves time for the next frame.
+  double lost_in_space_deadline_s = 0.5;
 };
 
 enum class StepOutcome : std::uint8_t {
@@ -85,9 +89,12 @@ enum class StepOutcome : std::uint8_t {
 
 class Daemon {
  public:
-  // Every reference must outlive the daemon. Nothing fails here (see start()).
+  // Every reference must outlive the daemon. Nothing fails here (see start()). With `patterns`
+  // (a pattern database built from `catalog`, outliving the daemon) frames that neither
+  // tracking nor the prior identify are solved lost in space; without it they are not.
   Daemon(const catalog::CatalogView& catalog, hal::Camera& camera, hal::SerialPort& serial,
-         hal::Flash& flash, const hal::Clock& clock, const DaemonConfig& config);
+         hal::Flash& flash, const hal::Clock& clock, const DaemonConfig& config,
+         const catalog::PatternDatabaseView* patterns = nullptr);
 
   // Mounts the store (loads the active calibration and the maintenance key) and starts the
   // camera. A store with an unreadable slot is used with the rest (logged).
@@ -172,6 +179,16 @@ class Daemon {
   std::size_t ins_count_ = 0;
   std::size_t ins_next_ = 0;
   std::optional<Eigen::Matrix3d> latest_ins_;
+
+  // The lost-in-space deadline of the frame being processed, polled through the clock: the
+  // solver's first poll sets it (the prior search before it takes its own time).
+  struct Deadline {
+    const hal::Clock* clock = nullptr;
+    std::int64_t limit_ns = 0;
+    mutable std::int64_t at_monotonic_ns = 0;  // 0: not polled yet this frame
+    static bool expired(const void* self);
+  };
+  Deadline deadline_;
 
   std::array<std::byte, kSerialChunkBytes> read_buffer_{};
   std::array<char, protocol::kMaxSentenceChars + 1> out_{};

@@ -53,7 +53,7 @@ const char* to_string(OptionsError error) {
 const char* usage_text() {
   return "usage: zenithd --camera replay:DIR_OR_FILES|sim:OPTIONS|v4l2:/dev/videoN|usb:VID:PID\n"
          "               --serial stdio|/dev/ttyXXX[:BAUD] --flash file:PATH[:SIZE]|mtd:/dev/mtdN\n"
-         "               [--catalog FILE] [--frames N]\n"
+         "               [--catalog FILE] [--patterns FILE] [--frames N]\n"
          "       zenithd --flash SPEC --set-maintenance-code CODE\n";
 }
 
@@ -74,6 +74,8 @@ Status<OptionsError> parse_options(int argc, const char* const* argv, DaemonOpti
       target = &options.flash;
     } else if (arg == "--catalog") {
       target = &options.catalog;
+    } else if (arg == "--patterns") {
+      target = &options.patterns;
     } else if (arg == "--frames" || arg == "--set-maintenance-code") {
       target = nullptr;
     } else {

@@ -1,5 +1,6 @@
 // The command line of zenithd, parsed by hand (the core has no exceptions, so no CLI11):
-//   zenithd --camera SPEC --serial SPEC --flash SPEC [--catalog FILE] [--frames N]
+//   zenithd --camera SPEC --serial SPEC --flash SPEC [--catalog FILE] [--patterns FILE]
+//           [--frames N]
 //   zenithd --flash SPEC --set-maintenance-code CODE
 // and the --flash argument, "file:PATH[:SIZE]" or "mtd:/dev/mtdN". Usage:
 // firmware/daemon/README.md.
@@ -34,8 +35,9 @@ struct DaemonOptions {
   std::string_view camera;  // views into argv
   std::string_view serial;
   std::string_view flash;
-  std::string_view catalog;  // empty: the default catalog
-  std::uint64_t frames = 0;  // 0: run until stopped
+  std::string_view catalog;   // empty: the default catalog
+  std::string_view patterns;  // empty: patterns.zpat beside the catalog, if it is there
+  std::uint64_t frames = 0;   // 0: run until stopped
   bool set_maintenance_code = false;
   std::string_view maintenance_code;
 };

@@ -1,6 +1,7 @@
 // zenithd: the star sensor's device program. Builds the hal backends named on the command line,
-// maps the catalog, and runs the Daemon's main loop until --frames is reached, the camera's
-// recording or simulation ends, or SIGTERM/SIGINT arrives. Logs go to stderr.
+// maps the catalog and the lost-in-space pattern database (optional: without it frames are
+// identified from the prior only), and runs the Daemon's main loop until --frames is reached, the
+// camera's recording or simulation ends, or SIGTERM/SIGINT arrives. Logs go to stderr.
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/random.h>
@@ -14,6 +15,7 @@
 #include <memory>
 
 #include "catalog/catalog.h"
+#include "catalog/lost_in_space/pattern_database.h"
 #include "firmware/daemon/daemon.h"
 #include "firmware/daemon/daemon_options.h"
 #include "firmware/daemon/sim_spec.h"
@@ -74,6 +76,60 @@ bool map_file(const char* path, MappedFile& out) {
   }
   ::close(fd);
   return ok;
+}
+
+// The default pattern database: patterns.zpat in the catalog's folder (share/zenith/ by default).
+bool default_patterns_path(const char* catalog_path, std::array<char, 4096>& path) {
+  const char* slash = std::strrchr(catalog_path, '/');
+  const std::size_t folder =
+      slash == nullptr ? 0 : static_cast<std::size_t>(slash - catalog_path) + 1;
+  constexpr char kName[] = "patterns.zpat";
+  if (folder + sizeof(kName) > path.size()) return false;
+  std::memcpy(path.data(), catalog_path, folder);
+  std::memcpy(path.data() + folder, kName, sizeof(kName));
+  return true;
+}
+
+// The pattern database of --patterns (a failure is a start-up error) or the default one (absent
+// or unusable: said once, and the daemon runs without lost in space). True unless start-up must
+// stop; `out` is empty when there is no database.
+bool open_patterns(std::string_view given, const char* catalog_path,
+                   const catalog::CatalogView& catalog, catalog::PatternDatabaseView& out) {
+  std::array<char, 4096> path{};
+  if (given.empty()) {
+    if (!default_patterns_path(catalog_path, path)) return true;
+  } else if (given.size() < path.size()) {
+    given.copy(path.data(), given.size());
+  }
+  // The default database is optional; one asked for by --patterns is not.
+  const char* off = given.empty()
+                        ? "lost-in-space identification is off: frames are identified from the "
+                          "prior only"
+                        : "give a usable --patterns file, or leave the option out";
+  MappedFile mapped;
+  if (!map_file(path.data(), mapped)) {
+    std::fprintf(stderr, "zenithd: pattern database %s: %s; %s\n", path.data(),
+                 std::strerror(errno), off);
+    return given.empty();
+  }
+  const auto opened = catalog::PatternDatabaseView::open({mapped.data, mapped.size});
+  std::string_view problem;
+  if (!opened.ok()) {
+    problem = catalog::to_string(opened.error());
+  } else if (!firmware::FramePipeline::patterns_match_catalog(*opened, catalog)) {
+    problem = "built from another catalog (or empty)";
+  }
+  if (!problem.empty()) {
+    ::munmap(const_cast<std::byte*>(mapped.data), mapped.size);
+    std::fprintf(stderr, "zenithd: pattern database %s: %.*s; %s\n", path.data(),
+                 static_cast<int>(problem.size()), problem.data(), off);
+    return given.empty();
+  }
+  out = *opened;
+  std::fprintf(stderr, "zenithd: pattern database %s: %u patterns of %u stars (lost in space on)\n",
+               path.data(), static_cast<unsigned>(out.info().pattern_count),
+               static_cast<unsigned>(out.info().star_count));
+  return true;
 }
 
 // The default catalog: share/zenith/stars.zcat beside the bin/ folder the program runs from
@@ -217,7 +273,7 @@ void log_counters(const firmware::daemon::Daemon& daemon) {
                "zenithd: state %s; frames %llu, attitudes %llu, dropped %llu, camera errors %llu, "
                "restarts %llu, identification failures %llu, without time %llu, rejected "
                "sentences %llu, commands %llu (NAK %llu), output errors %llu, calibrations "
-               "stored %llu, failed %llu\n",
+               "stored %llu, failed %llu, lost in space %llu\n",
                firmware::daemon::to_string(daemon.state()),
                static_cast<unsigned long long>(c.frames),
                static_cast<unsigned long long>(c.attitudes),
@@ -230,7 +286,8 @@ void log_counters(const firmware::daemon::Daemon& daemon) {
                static_cast<unsigned long long>(c.commands), static_cast<unsigned long long>(c.naks),
                static_cast<unsigned long long>(c.output_errors),
                static_cast<unsigned long long>(c.calibrations_stored),
-               static_cast<unsigned long long>(c.calibrations_failed));
+               static_cast<unsigned long long>(c.calibrations_failed),
+               static_cast<unsigned long long>(c.lost_in_space));
 }
 
 }  // namespace
@@ -277,6 +334,8 @@ int main(int argc, char** argv) {
     return kExitStartup;
   }
   const catalog::CatalogView catalog = *opened;
+  catalog::PatternDatabaseView patterns;
+  if (!open_patterns(options.patterns, catalog_path.data(), catalog, patterns)) return kExitStartup;
 
   CameraBackend camera;
   if (!make_camera(options.camera, catalog, camera)) return kExitStartup;
@@ -286,8 +345,9 @@ int main(int argc, char** argv) {
 
   firmware::daemon::DaemonConfig config;
   config.max_frames = options.frames;
-  auto daemon = std::make_unique<firmware::daemon::Daemon>(catalog, *camera.camera, *serial, *flash,
-                                                           clock, config);
+  auto daemon =
+      std::make_unique<firmware::daemon::Daemon>(catalog, *camera.camera, *serial, *flash, clock,
+                                                 config, patterns.empty() ? nullptr : &patterns);
   if (const auto started = daemon->start(); !started.ok()) {
     std::fprintf(stderr, "zenithd: %s\n", firmware::daemon::to_string(started.error()));
     return kExitStartup;
