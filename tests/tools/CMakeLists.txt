@@ -6,6 +6,13 @@ if(tools_test_sources)
     LIBS zenith_firmware nlohmann_json::nlohmann_json)
   add_dependencies(tools_tests zenith zenith_catalog_default)
   target_compile_definitions(tools_tests PRIVATE ZENITH_CLI="$<TARGET_FILE:zenith>")
+  # The console tests run zenithd too (under the emulator in cross builds; words joined by '|').
+  if(TARGET zenithd)
+    string(REPLACE ";" "|" zenithd_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+    target_compile_definitions(tools_tests PRIVATE ZENITHD_PATH="$<TARGET_FILE:zenithd>"
+      ZENITHD_EMULATOR="${zenithd_emulator}")
+    add_dependencies(tools_tests zenithd)
+  endif()
 endif()
 add_test(NAME tools.cli_end_to_end
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_end_to_end.sh $<TARGET_FILE:zenith>)
