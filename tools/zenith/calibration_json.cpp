@@ -32,19 +32,15 @@ std::string join(const std::vector<std::string>& parts) {
   return text;
 }
 
-double param_value(const calib::ModelParams& p, int index) {
-  const std::array<double, calib::kCovarianceSize> values = {
-      p.a, p.b, p.c, p.k14, p.k15, p.k16, p.k17, p.d, p.e, p.f, p.k24, p.k25, p.k26, p.k27};
-  return values[static_cast<std::size_t>(index)];
-}
-
 nlohmann::json params_json(const calib::ModelParams& p, int model,
                            const calib::ParameterCovariance* cov) {
   nlohmann::json out = nlohmann::json::object();
+  const auto values = parameter_values(p);
   for (int i = 0; i < calib::kCovarianceSize; ++i) {
     const std::string name(calib::kParameterNames[static_cast<std::size_t>(i)]);
     if (model == 6 && name[0] == 'k') continue;
-    out[name] = cov == nullptr ? param_value(p, i) : std::sqrt(std::max(0.0, (*cov)(i, i)));
+    out[name] = cov == nullptr ? values[static_cast<std::size_t>(i)]
+                               : std::sqrt(std::max(0.0, (*cov)(i, i)));
   }
   return out;
 }
@@ -139,6 +135,19 @@ nlohmann::json stats_json(const calib::ErrorStatistics& s) {
 }
 
 }  // namespace
+
+std::array<double*, calib::kCovarianceSize> parameter_fields(calib::ModelParams& p) {
+  return {&p.a, &p.b, &p.c, &p.k14, &p.k15, &p.k16, &p.k17,
+          &p.d, &p.e, &p.f, &p.k24, &p.k25, &p.k26, &p.k27};
+}
+
+std::array<double, calib::kCovarianceSize> parameter_values(const calib::ModelParams& p) {
+  calib::ModelParams copy = p;
+  std::array<double, calib::kCovarianceSize> values{};
+  const auto fields = parameter_fields(copy);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = *fields[i];
+  return values;
+}
 
 AxisSigma axis_sigma(const calib::ModelParams& p, const calib::ParameterCovariance& cov) {
   // theta1 = atan2(d, 1 + a), m = hypot(1 + a, d); theta2 = atan2(-b, 1 + e), n = hypot(1 + e, b).

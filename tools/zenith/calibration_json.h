@@ -53,6 +53,11 @@ struct CalibrationContext {
 nlohmann::json calibration_json(const calib::CalibrationSolution& solution, int model,
                                 const CalibrationContext& context);
 
+// The parameters of `p` in the covariance order of calib::kParameterNames (a, b, c, k14..k17,
+// d, e, f, k24..k27): to read or set them by index or name.
+std::array<double*, calib::kCovarianceSize> parameter_fields(calib::ModelParams& p);
+std::array<double, calib::kCovarianceSize> parameter_values(const calib::ModelParams& p);
+
 // 1-sigma of theta1, theta2 (rad), m, n propagated from the parameter covariance through
 // eq. 9 (first order).
 struct AxisSigma {

@@ -37,10 +37,6 @@ std::string iso_from_unix_s(std::int64_t unix_s) {
   return text.data();
 }
 
-std::array<double, calib::kCovarianceSize> param_values(const calib::ModelParams& p) {
-  return {p.a, p.b, p.c, p.k14, p.k15, p.k16, p.k17, p.d, p.e, p.f, p.k24, p.k25, p.k26, p.k27};
-}
-
 PreviousCalibration from_record(const std::string& path, const std::vector<char>& bytes) {
   const auto parsed = calib::CalibrationParams::parse(
       std::span<const std::byte>(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size()));
@@ -115,11 +111,10 @@ PreviousCalibration from_cal_get(const std::string& path, const std::vector<char
   calib::CalibrationParams c;
   c.model.model = model == 6 ? calib::CalibrationModel::kSixParameter
                              : calib::CalibrationModel::kFourteenParameter;
-  const std::array<double*, calib::kCovarianceSize> fields = {
-      &c.model.a,   &c.model.b,   &c.model.c,   &c.model.d,   &c.model.e,
-      &c.model.f,   &c.model.k14, &c.model.k15, &c.model.k16, &c.model.k17,
-      &c.model.k24, &c.model.k25, &c.model.k26, &c.model.k27};
-  for (std::size_t i = 0; i < fields.size(); ++i) *fields[i] = values[kOrder[i]];
+  const auto fields = parameter_fields(c.model);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    *fields[i] = values[std::string(calib::kParameterNames[i])];
+  }
   c.stars_used = stars;
   PreviousCalibration previous{
       path, "$PZEN,CAL,GET transcript (sequence " + std::to_string(sequence) + ")", c, ""};
@@ -136,9 +131,7 @@ calib::CalibrationParams params_from_result(const nlohmann::json& result) {
     const int model = result.at("model").get<int>();
     c.model.model = model == 6 ? calib::CalibrationModel::kSixParameter
                                : calib::CalibrationModel::kFourteenParameter;
-    std::array<double*, calib::kCovarianceSize> fields = {
-        &c.model.a, &c.model.b, &c.model.c, &c.model.k14, &c.model.k15, &c.model.k16, &c.model.k17,
-        &c.model.d, &c.model.e, &c.model.f, &c.model.k24, &c.model.k25, &c.model.k26, &c.model.k27};
+    const auto fields = parameter_fields(c.model);
     for (std::size_t i = 0; i < fields.size(); ++i) {
       *fields[i] = p.value(std::string(calib::kParameterNames[i]), 0.0);
     }
@@ -204,8 +197,8 @@ nlohmann::json compare_with_previous(const nlohmann::json& current_result,
                       {"shift_y_px", shift_px.y()}});
   }
   nlohmann::json params = nlohmann::json::array();
-  const auto now_values = param_values(current.model);
-  const auto then_values = param_values(before.model);
+  const auto now_values = parameter_values(current.model);
+  const auto then_values = parameter_values(before.model);
   for (std::size_t i = 0; i < now_values.size(); ++i) {
     params.push_back({{"name", calib::kParameterNames[i]},
                       {"previous", then_values[i]},
