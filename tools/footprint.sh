@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The device program's memory footprint, measured: the size (text, data, bss) of the aarch64
 # zenithd, its peak RSS on a simulated run under qemu-aarch64, the same run's peak RSS of the
-# host zenithd for comparison, and the size of the Cortex-M7 core image. Builds what is missing
+# host zenithd for comparison, and the sizes of the Cortex-M7 images. Builds what is missing
 # (the aarch64 preset's zenithd only, the cortex-m7 preset).
 # Usage: tools/footprint.sh [FRAMES (default 20)] [HOST_BUILD_DIR (default build/host-release)]
 #
@@ -29,7 +29,7 @@ if [ ! -x "$host_build/bin/zenithd" ]; then
   cmake --build "$host_build" --target zenithd zenith_catalog_default -j2
 fi
 cmake --preset cortex-m7 >/dev/null
-cmake --build build/cortex-m7 --target zenith_m7_core -j2 >/dev/null
+cmake --build build/cortex-m7 --target zenith_m7_core zenith_m7_identifier -j2 >/dev/null
 
 sentence() {
   local body=$1 sum=0 i
@@ -106,3 +106,5 @@ echo "== Cortex-M7 core image (bytes; bss includes .sram123 and the 32 KB stack)
 arm-none-eabi-size build/cortex-m7/tests/build_checks/cortex_m7/zenith_m7_core.elf
 arm-none-eabi-size -A build/cortex-m7/tests/build_checks/cortex_m7/zenith_m7_core.elf |
   grep -E '^\.(isr_vector|text|data|bss|sram123|stack) '
+echo "== Cortex-M7 star identification image (bytes; bss includes .sdram and the stack)"
+arm-none-eabi-size build/cortex-m7/tests/build_checks/cortex_m7/zenith_m7_identifier.elf

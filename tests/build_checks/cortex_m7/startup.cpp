@@ -1,7 +1,7 @@
 // Minimal Cortex-M7 start-up for the core link check: the vector table (initial stack pointer,
-// reset and fault handlers), copying .data from flash, zeroing .bss and .sram123, the static
-// constructors, then main. No clocks, caches or FPU enable beyond CPACR: enough to run the
-// core's computation after reset.
+// reset and fault handlers), copying .data from flash, zeroing .bss, .sram123 and .sdram, the
+// static constructors, then main. No clocks, caches, FMC (SDRAM) set-up or FPU enable beyond
+// CPACR: enough to run the core's computation after reset.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -9,7 +9,8 @@
 extern "C" {
 extern std::uint32_t _stack_top;
 extern std::uint8_t __data_start, __data_end, __data_load;
-extern std::uint8_t __bss_start, __bss_end, __sram123_start, __sram123_end;
+extern std::uint8_t __bss_start, __bss_end, __sram123_start, __sram123_end, __sdram_start,
+    __sdram_end;
 extern void (*__init_array_start[])();
 extern void (*__init_array_end[])();
 int main();
@@ -33,6 +34,7 @@ void Default_Handler() { zenith_m7_halt(); }
   std::memcpy(&__data_start, &__data_load, static_cast<std::size_t>(&__data_end - &__data_start));
   std::memset(&__bss_start, 0, static_cast<std::size_t>(&__bss_end - &__bss_start));
   std::memset(&__sram123_start, 0, static_cast<std::size_t>(&__sram123_end - &__sram123_start));
+  std::memset(&__sdram_start, 0, static_cast<std::size_t>(&__sdram_end - &__sdram_start));
   for (auto* init = __init_array_start; init != __init_array_end; ++init) (*init)();
   zenith_m7_exit_code = main();
   zenith_m7_halt();

@@ -1,6 +1,7 @@
 /* Memory of an STM32H743 (a typical Cortex-M7): 2 MB flash, 128 KB DTCM (stack), 512 KB AXI
    SRAM (.data, .bss) and 288 KB SRAM1-3 (.sram123: large buffers that do not fit beside the
-   rest). The catalog image and the code stay in flash. */
+   rest), and 32 MB of external SDRAM on the FMC as on the STM32H743I-EVAL board (.sdram: only
+   the star identifier's state). The catalog image and the code stay in flash. */
 ENTRY(Reset_Handler)
 
 MEMORY
@@ -9,6 +10,7 @@ MEMORY
   DTCM    (rw)  : ORIGIN = 0x20000000, LENGTH = 128K
   AXISRAM (rw)  : ORIGIN = 0x24000000, LENGTH = 512K
   SRAM123 (rw)  : ORIGIN = 0x30000000, LENGTH = 288K
+  SDRAM   (rw)  : ORIGIN = 0xC0000000, LENGTH = 32M
 }
 
 SECTIONS
@@ -59,6 +61,15 @@ SECTIONS
     . = ALIGN(8);
     __sram123_end = .;
   } > SRAM123
+
+  .sdram (NOLOAD) :
+  {
+    . = ALIGN(8);
+    __sdram_start = .;
+    *(.sdram .sdram.*)
+    . = ALIGN(8);
+    __sdram_end = .;
+  } > SDRAM
 
   .stack (NOLOAD) :
   {
