@@ -78,7 +78,7 @@ LostInSpaceFixture& fixture() {
 // frames alternate north and south.
 constexpr std::uint64_t kSeed = 9;
 
-void report(benchmark::State& state, const std::vector<FrameOutcome>& outcomes) {
+void report(benchmark::State& state, const char* label, const std::vector<FrameOutcome>& outcomes) {
   const Summary s = summarise(outcomes);
   state.counters["frames"] = static_cast<double>(s.frames);
   state.counters["identified_pct"] = 100.0 * s.identified_fraction();
@@ -89,10 +89,11 @@ void report(benchmark::State& state, const std::vector<FrameOutcome>& outcomes) 
   state.counters["max_ms"] = s.max_solve_ms;
   state.counters["centroid_median_ms"] = s.median_centroid_ms;
   state.counters["median_matches"] = s.median_matches;
-  std::fprintf(stderr, "%s\n", describe(state.name().c_str(), s).c_str());
+  std::fprintf(stderr, "%s\n", describe(label, s).c_str());
 }
 
 void run(benchmark::State& state, bool poles) {
+  const char* label = poles ? "galactic poles" : "uniform sky";
   LostInSpaceFixture& f = fixture();
   if (f.error != nullptr) {
     state.SkipWithError(f.error);
@@ -112,13 +113,13 @@ void run(benchmark::State& state, bool poles) {
     const FrameOutcome o = f.evaluator->run(*f.frame, 0.0);
     state.SetIterationTime(o.solve_ms * 1e-3);
     if (o.verdict != Verdict::kIdentified) {
-      std::fprintf(stderr, "%s %s\n", state.name().c_str(), describe_failure(index, o).c_str());
+      std::fprintf(stderr, "%s %s\n", label, describe_failure(index, o).c_str());
     }
     outcomes.push_back(o);
     if (std::abs(o.galactic_latitude_deg) > 80.0) high_latitude.push_back(o);
     ++index;
   }
-  report(state, outcomes);
+  report(state, label, outcomes);
   if (!poles) {
     std::fprintf(stderr, "%s\n",
                  describe("  of them at |b| > 80 deg", summarise(high_latitude)).c_str());
