@@ -92,16 +92,19 @@ std::string summary_cards(const json& r) {
 
 std::string figures(const json& r, const FrameImages& images) {
   const double magnification = report::pick_magnification(r);
-  std::string s =
-      "<h2>Residual field</h2>\n<figure class=\"wide\">" +
-      report::residual_field_svg(r, magnification) +
-      "<figcaption>Residual vectors (calibrated minus reference, x′ y′) of every "
-      "identified star of every frame at its measured position, magnified ×" +
-      fixed(magnification, 0) +
-      "; colour by frame, grey: rejected. A systematic pattern (swirl, radial "
-      "growth toward the corners) means the model does not fit the optics.</figcaption></figure>\n";
-  s += "<h2>Frames</h2>\n<div class=\"frames\">";
+  std::string s = "<h2>Residual field</h2>\n<figure class=\"wide\">" +
+                  report::residual_field_svg(r, magnification) +
+                  "<figcaption>Residual vectors (calibrated minus reference, x′ y′) of every "
+                  "identified star of every frame at its measured position, magnified ×" +
+                  fixed(magnification, 0) + "; colour by frame (";
   const json& frames = r.value("frame_details", json::array());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    s += std::string(i == 0 ? "" : ", ") + "<b style=\"color:" + report::frame_colour(i) +
+         "\">■ frame " + std::to_string(i + 1) + "</b>";
+  }
+  s += "), grey: rejected. A systematic pattern (swirl, radial growth toward the corners) means "
+       "the model does not fit the optics.</figcaption></figure>\n";
+  s += "<h2>Frames</h2>\n<div class=\"frames\">";
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const auto image = images.find(i);
     const std::optional<std::string> uri =

@@ -99,6 +99,8 @@ double tick_step(double span) {
 
 }  // namespace
 
+const char* frame_colour(std::size_t frame) { return kFrameColours[frame % kFrameColours.size()]; }
+
 double pick_magnification(const nlohmann::json& result) {
   const double rms = result.value("residual_rms_radial_px", 0.05);
   double best = 1.0;
@@ -169,7 +171,7 @@ std::string residual_field_svg(const nlohmann::json& result, double magnificatio
   for (const nlohmann::json& star : result["stars"]) {
     const std::size_t frame = star["frame"].get<std::size_t>() % kFrameColours.size();
     const bool rejected = star["rejected"];
-    const std::string colour = rejected ? "#9ca3af" : kFrameColours[frame];
+    const std::string colour = rejected ? "#9ca3af" : frame_colour(frame);
     const double x = p.col(star["x_px"]), y = p.row(star["y_px"]);
     s += "<g class=\"quiver-star\"><circle cx=\"" + n1(x) + "\" cy=\"" + n1(y) +
          "\" r=\"2.5\" fill=\"" + colour + "\"/>" +

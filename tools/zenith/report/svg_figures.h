@@ -21,6 +21,9 @@ double pick_magnification(const nlohmann::json& result);
 std::string image_plane_svg(const nlohmann::json& result, std::size_t frame,
                             const std::optional<std::string>& image_uri, double magnification);
 
+// The colour of frame `frame` in the residual field (for its legend).
+const char* frame_colour(std::size_t frame);
+
 // Residual vectors of the stars of every frame at their measured positions, coloured by frame.
 std::string residual_field_svg(const nlohmann::json& result, double magnification);
 
