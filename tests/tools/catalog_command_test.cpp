@@ -133,18 +133,18 @@ TEST(CatalogCommand, BuildWritesACatalogThatInfoReads) {
 }
 
 TEST(CatalogCommand, BadArgumentsAndBadFilesFailClearly) {
-  EXPECT_NE(zenith("catalog cone --dec 10 --radius 1 2>&1").exit_code, 0);  // no --ra
+  EXPECT_EQ(zenith("catalog cone --dec 10 --radius 1 2>&1").exit_code, 2);  // no --ra
   const CliRun bad_time =
       zenith("catalog cone --ra 10 --dec 10 --radius 1 --utc 2011-12-14 --lat 1 --lon 2 2>&1");
-  EXPECT_EQ(bad_time.exit_code, 1);
+  EXPECT_EQ(bad_time.exit_code, 2);
   EXPECT_NE(bad_time.output.find("ISO 8601"), std::string::npos) << bad_time.output;
   const CliRun half_site = zenith("catalog cone --ra 10 --dec 10 --radius 1 --lat 1 2>&1");
-  EXPECT_EQ(half_site.exit_code, 1);
+  EXPECT_EQ(half_site.exit_code, 2);
   EXPECT_NE(half_site.output.find("--utc"), std::string::npos) << half_site.output;
   const CliRun bad_lat = zenith(
       "catalog cone --ra 10 --dec 10 --radius 1 --utc 2011-12-14T00:00:00Z --lat 95 --lon 2 2>&1");
-  EXPECT_EQ(bad_lat.exit_code, 1);
-  EXPECT_NE(bad_lat.output.find("latitude"), std::string::npos) << bad_lat.output;
+  EXPECT_EQ(bad_lat.exit_code, 2);
+  EXPECT_NE(bad_lat.output.find("--lat"), std::string::npos) << bad_lat.output;
 
   const auto file = temp_path("corrupt.zcat");
   {
@@ -152,11 +152,11 @@ TEST(CatalogCommand, BadArgumentsAndBadFilesFailClearly) {
     out << "Not a catalog at all, but long enough to pass the size check of the header.....";
   }
   const CliRun corrupt = zenith("catalog info --catalog " + file.string() + " 2>&1");
-  EXPECT_EQ(corrupt.exit_code, 1);
+  EXPECT_EQ(corrupt.exit_code, 3);
   EXPECT_NE(corrupt.output.find("magic"), std::string::npos) << corrupt.output;
   std::filesystem::remove(file);
   const CliRun missing = zenith("catalog info --catalog /nonexistent/x.zcat 2>&1");
-  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_EQ(missing.exit_code, 3);
 }
 
 }  // namespace

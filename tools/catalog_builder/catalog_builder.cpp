@@ -165,11 +165,23 @@ std::vector<std::byte> encode_catalog(const std::vector<SourceStar>& stars,
 
 std::vector<std::byte> build_catalog(const BuildOptions& options, BuildReport& report) {
   std::vector<SourceStar> all;
+  BuildProgress progress;
+  progress.files_total = default_star_file_names().size() + 1;
+  const auto step = [&](const std::string& file) {
+    progress.file = file;
+    progress.stars_read = all.size();
+    if (options.on_progress) options.on_progress(progress);
+  };
   for (const std::string& name : default_star_file_names()) {
+    step(name);
     report.files.push_back(read_star_file(options.stellarium_dir / name, all));
+    ++progress.files_read;
   }
   report.stars_read = all.size();
+  step("hip_pm.dat");
   const auto motions = read_hip_proper_motions(options.stellarium_dir / "hip_pm.dat");
+  ++progress.files_read;
+  step("");
 
   // One entry per HIP number: the brightest component (the first one read on a tie).
   std::map<std::uint32_t, std::size_t> brightest;

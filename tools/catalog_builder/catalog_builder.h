@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,10 +18,19 @@ namespace zenith::tools {
 inline constexpr double kDefaultMagLimit = 10.5;
 inline constexpr const char* kDefaultStellariumDir = "/usr/share/stellarium/stars/default";
 
+// How far a build is: called before each input file is read and once before encoding.
+struct BuildProgress {
+  std::string file;             // the file about to be read; empty while encoding
+  std::size_t files_read = 0;   // star files and hip_pm.dat read so far
+  std::size_t files_total = 0;  // star files plus hip_pm.dat
+  std::size_t stars_read = 0;   // stars read so far
+};
+
 struct BuildOptions {
   std::filesystem::path stellarium_dir = kDefaultStellariumDir;
   double mag_limit = kDefaultMagLimit;  // keep stars with V <= mag_limit
   std::uint32_t band_count = catalog::format::kDefaultBandCount;
+  std::function<void(const BuildProgress&)> on_progress;  // may be empty
 };
 
 // What the builder read and kept.

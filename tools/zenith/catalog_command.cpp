@@ -13,8 +13,9 @@
 #include "catalog/astrometry.h"
 #include "catalog/catalog.h"
 #include "tools/catalog_builder/catalog_builder.h"
+#include "tools/zenith/cli_support.h"
 #include "tools/zenith/commands.h"
-#include "tools/zenith/mapped_file.h"
+#include "tools/zenith/progress_line.h"
 
 namespace zenith::tools {
 
@@ -27,6 +28,7 @@ struct BuildArgs {
   double mag_limit = kDefaultMagLimit;
   std::string output;
   bool json = false;
+  bool quiet = false;
 };
 
 struct InfoArgs {
@@ -56,21 +58,37 @@ std::filesystem::path catalog_path(const std::string& given) {
   return given.empty() ? default_catalog_path() : std::filesystem::path(given);
 }
 
-catalog::CatalogView open_catalog(const MappedFile& file, const std::filesystem::path& path) {
-  auto view = catalog::CatalogView::open(file.bytes());
-  if (!view) {
-    throw std::runtime_error(path.string() + ": " + std::string(to_string(view.error())));
-  }
-  return *view;
-}
-
 void run_build(const BuildArgs& args) {
   BuildOptions options;
   options.stellarium_dir = args.stellarium;
   options.mag_limit = args.mag_limit;
+  ProgressLine progress(args.quiet);
+  options.on_progress = [&progress](const BuildProgress& p) {
+    const std::size_t percent = 100 * p.files_read / (p.files_total + 1);
+    progress.update(
+        "catalog build: " + (p.file.empty() ? std::string("encoding") : "reading " + p.file) +
+        " (" + std::to_string(p.files_read) + "/" + std::to_string(p.files_total) + " files), " +
+        std::to_string(p.stars_read) + " stars so far, " + std::to_string(percent) + "%");
+  };
   BuildReport report;
-  const auto image = build_catalog(options, report);
-  write_catalog_file(args.output, image);
+  std::vector<std::byte> image;
+  try {
+    image = build_catalog(options, report);
+  } catch (const std::exception& e) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       std::string(e.what()) +
+                           " — give the folder of Stellarium's star files (stars_*.cat, "
+                           "hip_pm.dat) with --stellarium, or install stellarium-data "
+                           "(tools/setup.sh)");
+  }
+  try {
+    write_catalog_file(args.output, image);
+  } catch (const std::exception& e) {
+    throw CommandError(ExitStatus::kUnreadableInput, "cannot write the catalog " + args.output +
+                                                         ": " + e.what() +
+                                                         " — choose a writable path with -o");
+  }
+  progress.finish();
   nlohmann::json files = nlohmann::json::array();
   for (const StarFileInfo& f : report.files) {
     files.push_back({{"name", f.name},
@@ -102,9 +120,8 @@ void run_build(const BuildArgs& args) {
 
 void run_info(const InfoArgs& args) {
   const auto path = catalog_path(args.catalog);
-  const MappedFile file(path);
-  const catalog::CatalogView view = open_catalog(file, path);
-  const catalog::CatalogInfo& info = view.info();
+  const OpenCatalog catalog(path.string());
+  const catalog::CatalogInfo& info = catalog.view().info();
   const nlohmann::json out = {
       {"path", path.string()},
       {"version", info.version},
@@ -130,10 +147,16 @@ std::unique_ptr<catalog::ObservedPlaceContext> make_context(const ConeArgs& args
   const bool any = args.utc || args.lat_deg || args.lon_deg;
   if (!any) return nullptr;
   if (!args.utc || !args.lat_deg || !args.lon_deg) {
-    throw std::runtime_error("observed places need --utc, --lat and --lon together");
+    throw CommandError(ExitStatus::kUsage,
+                       "observed places need --utc, --lat and --lon together (or none of them "
+                       "for catalog places only)");
   }
   auto utc = catalog::parse_utc_iso8601(*args.utc);
-  if (!utc) throw std::runtime_error("--utc: " + std::string(to_string(utc.error())));
+  if (!utc) {
+    throw CommandError(ExitStatus::kUsage, "--utc '" + *args.utc +
+                                               "': " + std::string(to_string(utc.error())) +
+                                               " — e.g. 2011-12-14T11:53:39.343Z");
+  }
   catalog::ObservingConditions conditions;
   conditions.utc = *utc;
   conditions.site = {*args.lat_deg / kDegPerRad, *args.lon_deg / kDegPerRad, args.height_m};
@@ -144,15 +167,18 @@ std::unique_ptr<catalog::ObservedPlaceContext> make_context(const ConeArgs& args
   conditions.accept_dubious_year = args.accept_dubious_year;
   auto context = std::make_unique<catalog::ObservedPlaceContext>();
   if (auto status = context->init(conditions); !status) {
-    throw std::runtime_error(std::string(to_string(status.error())));
+    throw CommandError(
+        ExitStatus::kUsage,
+        "the observing conditions are not usable: " + std::string(to_string(status.error())) +
+            " — check --utc, --lat, --lon, --height and the weather options");
   }
   return context;
 }
 
 void run_cone(const ConeArgs& args) {
   const auto path = catalog_path(args.catalog);
-  const MappedFile file(path);
-  const catalog::CatalogView view = open_catalog(file, path);
+  const OpenCatalog catalog(path.string());
+  const catalog::CatalogView& view = catalog.view();
   const auto context = make_context(args);
   const double ra = args.ra_deg / kDegPerRad;
   const double dec = args.dec_deg / kDegPerRad;
@@ -160,7 +186,10 @@ void run_cone(const ConeArgs& args) {
                             std::sin(dec));
   std::vector<catalog::CatalogStar> stars(args.max_stars);
   auto found = view.cone_search(dir, args.radius_deg / kDegPerRad, stars);
-  if (!found) throw std::runtime_error(std::string(to_string(found.error())));
+  if (!found) {
+    throw CommandError(ExitStatus::kUsage, "cone search: " + std::string(to_string(found.error())) +
+                                               " — --radius must be positive and at most 90 deg");
+  }
   if (found->truncated()) {
     std::cerr << "zenith: " << found->matched << " stars in the cone, listing the brightest "
               << found->count << " (--max)\n";
@@ -181,7 +210,10 @@ void run_cone(const ConeArgs& args) {
     if (context) {
       auto observed = context->observed(s);
       auto apparent = context->apparent(s);
-      if (!observed || !apparent) throw std::runtime_error("star " + std::to_string(s.id));
+      if (!observed || !apparent) {
+        throw CommandError(ExitStatus::kNoSolution,
+                           "no observed place for star " + std::to_string(s.id));
+      }
       j["az_deg"] = observed->azimuth_rad * kDegPerRad;
       j["el_deg"] = observed->elevation_rad * kDegPerRad;
       j["ra_app_deg"] = apparent->ra_rad * kDegPerRad;
@@ -197,39 +229,64 @@ void run_cone(const ConeArgs& args) {
 void register_catalog_command(CLI::App& app) {
   CLI::App* group = app.add_subcommand("catalog", "Build, describe and search star catalogs");
   group->require_subcommand(1);
+  group->footer("Example: zenith catalog info");
 
   auto build = std::make_shared<BuildArgs>();
-  CLI::App* b = group->add_subcommand("build", "Build the on-board catalog from Stellarium data");
-  b->add_option("--stellarium", build->stellarium, "Stellarium star folder")->capture_default_str();
-  b->add_option("--mag-limit", build->mag_limit, "Faintest V kept")->capture_default_str();
+  CLI::App* b = group->add_subcommand(
+      "build", "Build the on-board catalog from Stellarium's star files (stellarium-data)");
+  b->add_option("--stellarium", build->stellarium,
+                "Folder of Stellarium's stars_*.cat and hip_pm.dat")
+      ->capture_default_str();
+  b->add_option("--mag-limit", build->mag_limit, "Faintest V magnitude kept")
+      ->check(CLI::Range(catalog::format::kVmagOffset, catalog::format::kVmagMax))
+      ->capture_default_str();
   b->add_option("-o,--output", build->output, "Catalog file to write")->required();
   b->add_flag("--json", build->json, "Print the build report as JSON");
+  b->add_flag("--quiet", build->quiet, "No progress line on the terminal");
+  b->footer("Example: zenith catalog build --mag-limit 9 -o /tmp/stars9.zcat");
   b->callback([build] { run_build(*build); });
 
   auto info = std::make_shared<InfoArgs>();
-  CLI::App* i = group->add_subcommand("info", "Describe a catalog file");
+  CLI::App* i = group->add_subcommand("info", "Describe a catalog file: stars, limit, epoch, size");
   i->add_option("--catalog", info->catalog, "Catalog file (default: the installed one)");
   i->add_flag("--json", info->json, "Print JSON");
+  i->footer("Example: zenith catalog info --json");
   i->callback([info] { run_info(*info); });
 
   auto cone = std::make_shared<ConeArgs>();
-  CLI::App* c = group->add_subcommand("cone", "List the stars of a cone, brightest first");
+  CLI::App* c = group->add_subcommand(
+      "cone",
+      "List the stars of a cone, brightest first (JSON); with --utc, --lat and --lon "
+      "also their observed (az/el) and apparent places");
   c->add_option("--catalog", cone->catalog, "Catalog file (default: the installed one)");
-  c->add_option("--ra", cone->ra_deg, "Cone centre RA, ICRS, deg")->required();
-  c->add_option("--dec", cone->dec_deg, "Cone centre Dec, ICRS, deg")->required();
-  c->add_option("--radius", cone->radius_deg, "Cone radius, deg")->required();
-  c->add_option("--max", cone->max_stars, "Most stars listed")->capture_default_str();
+  c->add_option("--ra", cone->ra_deg, "Cone centre RA, ICRS, deg")
+      ->required()
+      ->check(CLI::Range(-360.0, 360.0));
+  c->add_option("--dec", cone->dec_deg, "Cone centre Dec, ICRS, deg")
+      ->required()
+      ->check(CLI::Range(-90.0, 90.0));
+  c->add_option("--radius", cone->radius_deg, "Cone radius, deg")
+      ->required()
+      ->check(CLI::Range(0.0, 90.0));
+  c->add_option("--max", cone->max_stars, "Most stars listed")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10'000'000}))
+      ->capture_default_str();
   c->add_option("--utc", cone->utc, "Mid-exposure UTC, ISO 8601 (2011-12-14T11:53:39.343Z)");
-  c->add_option("--lat", cone->lat_deg, "Geodetic latitude, deg");
-  c->add_option("--lon", cone->lon_deg, "East longitude, deg");
+  c->add_option("--lat", cone->lat_deg, "Geodetic latitude, deg north")
+      ->check(CLI::Range(-90.0, 90.0));
+  c->add_option("--lon", cone->lon_deg, "East longitude, deg")->check(CLI::Range(-360.0, 360.0));
   c->add_option("--height", cone->height_m, "Height above the ellipsoid, m");
   c->add_option("--pressure", cone->pressure_hpa, "Pressure, hPa (0: no refraction)");
   c->add_option("--temperature", cone->temperature_c, "Temperature, C");
-  c->add_option("--humidity", cone->humidity, "Relative humidity, 0..1");
+  c->add_option("--humidity", cone->humidity, "Relative humidity, 0..1")
+      ->check(CLI::Range(0.0, 1.0));
   c->add_option("--dut1", cone->dut1_s, "UT1 - UTC, s");
   c->add_flag("--accept-dubious-year", cone->accept_dubious_year,
               "Accept years beyond ERFA's leap-second table");
   c->add_flag("--json", cone->json, "Pretty-print the JSON array");
+  c->footer(
+      "Example: zenith catalog cone --ra 101.287 --dec -16.716 --radius 0.5 "
+      "--utc 2011-12-14T16:00:00Z --lat 38.52 --lon 121.39");
   c->callback([cone] { run_cone(*cone); });
 }
 

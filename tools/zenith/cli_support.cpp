@@ -141,15 +141,20 @@ catalog::ObservingConditions conditions_for(const ObservingOptions& o,
 OpenCatalog::OpenCatalog(const std::string& path) {
   const std::filesystem::path p =
       path.empty() ? default_catalog_path() : std::filesystem::path(path);
+  const std::string advice =
+      " — give a catalog made by `zenith catalog build -o FILE` with --catalog, or leave "
+      "--catalog out for the installed one";
   try {
     file_ = std::make_unique<MappedFile>(p);
   } catch (const std::exception& e) {
-    throw CommandError(ExitStatus::kUnreadableInput, e.what());
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       std::string("cannot open the catalog ") + e.what() + advice);
   }
   const auto opened = catalog::CatalogView::open(file_->bytes());
   if (!opened.ok()) {
     throw CommandError(ExitStatus::kUnreadableInput,
-                       p.string() + ": " + std::string(catalog::to_string(opened.error())));
+                       p.string() + " is not a usable star catalog: " +
+                           std::string(catalog::to_string(opened.error())) + advice);
   }
   view_ = *opened;
 }
