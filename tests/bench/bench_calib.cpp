@@ -48,6 +48,9 @@ void solve(benchmark::State& state, CalibrationModel model) {
   }
   state.counters["stars"] = static_cast<double>(setup.stars.size());
   state.counters["passes"] = 1.0 + solution->quality.rejection_passes;
+  if (model == CalibrationModel::kFourteenParameter && setup.stars.size() == 200) {
+    state.counters["target_us"] = 50.0;  // read by tools/bench.sh
+  }
 }
 
 void BM_CalibSolveSixParameter(benchmark::State& state) {

@@ -89,6 +89,7 @@ void run_centroids(benchmark::State& state, std::uint8_t bits) {
   }
   state.counters["stars"] = static_cast<double>(result.stars.size());
   state.counters["hot_rejected"] = static_cast<double>(result.hot_pixels_rejected);
+  state.counters["target_us"] = 1000.0;  // read by tools/bench.sh
 }
 
 void BM_Centroid768x576Mono16(benchmark::State& state) { run_centroids(state, 16); }

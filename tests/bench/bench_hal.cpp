@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -66,21 +67,34 @@ BENCHMARK(BM_ReadPgm16)->Unit(benchmark::kMicrosecond);
 void BM_ReadFits16(benchmark::State& state) { read_frame(state, "/frame.fits"); }
 BENCHMARK(BM_ReadFits16)->Unit(benchmark::kMicrosecond);
 
+// One preloaded frame per iteration. A one-file recording ends after its frame, so each
+// iteration restarts the camera (reading the file again) outside the measured time, which is
+// taken by hand around next_frame(); the iteration count is fixed because the untimed restart
+// costs four orders of magnitude more than the timed call.
 void BM_ReplayPreloadedFrame(benchmark::State& state) {
   zenith::hal::ReplayCamera camera(bench_dir() + "/frame.fits", zenith::hal::ReplayMode::kPreload);
   FrameView frame;
   for (auto _ : state) {
-    if (camera.next_frame(frame, 0) != HalError::kNone) {
-      state.PauseTiming();
-      if (camera.start() != HalError::kNone) state.SkipWithError("replay start failed");
-      state.ResumeTiming();
-      continue;
+    if (camera.start() != HalError::kNone) {
+      state.SkipWithError("replay start failed");
+      break;
     }
+    const auto begin = std::chrono::steady_clock::now();
+    const HalError error = camera.next_frame(frame, 0);
     benchmark::DoNotOptimize(frame.data.data());
     camera.release_frame();
+    const auto end = std::chrono::steady_clock::now();
+    if (error != HalError::kNone) {
+      state.SkipWithError("replay frame failed");
+      break;
+    }
+    state.SetIterationTime(std::chrono::duration<double>(end - begin).count());
   }
 }
-BENCHMARK(BM_ReplayPreloadedFrame)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ReplayPreloadedFrame)
+    ->UseManualTime()
+    ->Iterations(1000)
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_FileFlashProgram4k(benchmark::State& state) {
   zenith::hal::FileFlash flash;

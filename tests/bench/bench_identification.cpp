@@ -52,6 +52,7 @@ void BM_IdentifyWithPrior(benchmark::State& state) {
     benchmark::DoNotOptimize(solver.out->r_cam_from_cat);
   }
   state.counters["failures"] = static_cast<double>(failures);
+  state.counters["target_us"] = 2000.0;  // read by tools/bench.sh
 }
 BENCHMARK(BM_IdentifyWithPrior)->Unit(benchmark::kMicrosecond);
 
@@ -79,6 +80,7 @@ void BM_TrackFrame(benchmark::State& state) {
     benchmark::DoNotOptimize(solver.out->r_cam_from_cat);
   }
   state.counters["failures"] = static_cast<double>(failures);
+  state.counters["target_us"] = 500.0;  // read by tools/bench.sh
 }
 BENCHMARK(BM_TrackFrame)->Unit(benchmark::kMicrosecond);
 

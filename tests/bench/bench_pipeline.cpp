@@ -76,6 +76,7 @@ void run(benchmark::State& state, bool track) {
   }
   state.counters["stars_matched"] = static_cast<double>(stars->stars.size());
   state.counters["detected"] = static_cast<double>(stars->detected);
+  state.counters["target_us"] = 3000.0;  // read by tools/bench.sh
 }
 
 void BM_FrameToAttitudeFromPrior(benchmark::State& state) { run(state, false); }
