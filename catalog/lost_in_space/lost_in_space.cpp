@@ -180,12 +180,15 @@ Status<LostInSpaceError> LostInSpaceSolver::solve(std::span<const Detection> det
 bool LostInSpaceSolver::try_pattern(const DetectedPattern& pattern, const SolveDeadline& deadline,
                                     LostInSpaceResult& out, Status<LostInSpaceError>& stop) {
   const PatternDatabaseInfo& db = database_.info();
-  std::array<std::uint32_t, pf::kRatios> lo{}, hi{};
+  // The bins and quarter-bins each ratio's tolerance interval touches.
+  std::array<std::uint32_t, pf::kRatios> lo{}, hi{}, lo_quarter{}, hi_quarter{};
   std::size_t probes = 1;
   for (int r = 0; r < pf::kRatios; ++r) {
     const double ratio = pattern.geometry.ratios[r];
-    lo[r] = pf::ratio_bin(ratio - pattern.ratio_tolerance[r], db.ratio_bins);
-    hi[r] = pf::ratio_bin(ratio + pattern.ratio_tolerance[r], db.ratio_bins);
+    lo_quarter[r] = pf::ratio_quarter(ratio - pattern.ratio_tolerance[r], db.ratio_bins);
+    hi_quarter[r] = pf::ratio_quarter(ratio + pattern.ratio_tolerance[r], db.ratio_bins);
+    lo[r] = lo_quarter[r] / pf::kSubBins;
+    hi[r] = hi_quarter[r] / pf::kSubBins;
     probes *= hi[r] - lo[r] + 1;
   }
   // A pattern this imprecise (small against the tolerance) would try too many bins.
@@ -199,8 +202,21 @@ bool LostInSpaceSolver::try_pattern(const DetectedPattern& pattern, const SolveD
     const std::uint8_t fingerprint = pf::fingerprint_of(hash);
     const PatternDatabaseView::PatternRange range =
         database_.bucket(pf::bucket_of(hash, db.bucket_count));
+    // Quarters of the probed bins inside the tolerance: bit q of allowed[r] for quarter q.
+    std::array<std::uint32_t, pf::kRatios - 1> allowed{};
+    for (int r = 0; r < pf::kRatios - 1; ++r) {
+      const std::uint32_t first = std::max(lo_quarter[r], bins[r] * pf::kSubBins);
+      const std::uint32_t last = std::min(hi_quarter[r], bins[r] * pf::kSubBins + pf::kSubBins - 1);
+      allowed[r] = ((1u << (last - first + 1)) - 1u) << (first - bins[r] * pf::kSubBins);
+    }
     for (std::uint32_t p = range.first; p < range.last; ++p) {
       if (database_.fingerprint(p) != fingerprint) continue;
+      const std::uint32_t sub_bins = database_.sub_bins(p);
+      bool inside = true;
+      for (int r = 0; r < pf::kRatios - 1 && inside; ++r) {
+        inside = ((allowed[r] >> ((sub_bins >> (2 * r)) & 3u)) & 1u) != 0;
+      }
+      if (!inside) continue;
       const std::array<std::uint32_t, 4> stars = database_.pattern(p);
       Hypothesis h;
       std::array<Eigen::Vector3d, 4> cat_dirs;

@@ -144,6 +144,11 @@ std::uint8_t PatternDatabaseView::fingerprint(std::uint32_t index) const {
   return static_cast<std::uint8_t>(patterns_[std::size_t{index} * pf::kPatternSize + 12]);
 }
 
+std::uint8_t PatternDatabaseView::sub_bins(std::uint32_t index) const {
+  assert(index < info_.pattern_count);
+  return static_cast<std::uint8_t>(patterns_[std::size_t{index} * pf::kPatternSize + 13]);
+}
+
 PatternDatabaseView::PatternRange PatternDatabaseView::bucket(std::uint32_t bucket) const {
   assert(bucket < info_.bucket_count);
   const std::byte* p = buckets_ + std::size_t{bucket} * pf::kBucketEntrySize;

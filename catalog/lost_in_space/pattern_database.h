@@ -78,6 +78,9 @@ class PatternDatabaseView {
   // The 8-bit fingerprint stored with the pattern (hash bits beyond the bucket's), to skip
   // most patterns of other keys sharing the bucket before their geometry is computed.
   std::uint8_t fingerprint(std::uint32_t index) const;
+  // The quarters of the bins of the pattern's four smallest ratios (pattern_format::sub_bins_of),
+  // to skip most patterns of the same key before their geometry is computed.
+  std::uint8_t sub_bins(std::uint32_t index) const;
   // Patterns [first, last) filed under `bucket`.
   struct PatternRange {
     std::uint32_t first = 0;

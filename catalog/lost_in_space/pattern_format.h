@@ -20,7 +20,8 @@ inline constexpr std::size_t kHeaderSize = 64;
 inline constexpr std::size_t kHeaderCrcOffset = 60;
 inline constexpr std::size_t kBucketEntrySize = 4;  // u32 first pattern of the bucket
 inline constexpr std::size_t kStarSize = 16;        // u32 catalog id, 3 x f32 ICRS direction
-inline constexpr std::size_t kPatternSize = 13;     // 4 x u24 star index, u8 fingerprint
+// 4 x u24 star index, u8 fingerprint, u8 sub-bins.
+inline constexpr std::size_t kPatternSize = 14;
 
 // Header field offsets.
 inline constexpr std::size_t kOffMagic = 0;
@@ -85,6 +86,28 @@ inline std::uint32_t ratio_bin(double ratio, std::uint32_t bins) {
   const double scaled = std::floor(ratio * bins);
   if (!(scaled > 0.0)) return 0;
   return scaled >= bins ? bins - 1 : static_cast<std::uint32_t>(scaled);
+}
+
+// Quarters of a bin: a ratio's position within its bin to a quarter, 0..3 (the scaling by 4 is
+// exact, so the quarter always lies in the bin ratio_bin gives).
+inline constexpr std::uint32_t kSubBins = 4;
+// Quarter-bin of a ratio among bins * kSubBins (its bin is the quarter / kSubBins).
+inline std::uint32_t ratio_quarter(double ratio, std::uint32_t bins) {
+  const double scaled = std::floor(ratio * bins * kSubBins);
+  const std::uint32_t total = bins * kSubBins;
+  if (!(scaled > 0.0)) return 0;
+  return scaled >= total ? total - 1 : static_cast<std::uint32_t>(scaled);
+}
+inline std::uint32_t ratio_sub_bin(double ratio, std::uint32_t bins) {
+  return ratio_quarter(ratio, bins) % kSubBins;
+}
+
+// The sub-bin byte of a pattern: the quarters of its four smallest ratios, 2 bits each (r_1 in
+// bits 0-1). Patterns of one key differ here, so most are skipped before their stars are read.
+inline std::uint8_t sub_bins_of(const std::array<double, kRatios>& ratios, std::uint32_t bins) {
+  std::uint32_t byte = 0;
+  for (int r = 0; r < kRatios - 1; ++r) byte |= ratio_sub_bin(ratios[r], bins) << (2 * r);
+  return static_cast<std::uint8_t>(byte);
 }
 
 // The key of a pattern: its five ratio bins, 8 bits each.

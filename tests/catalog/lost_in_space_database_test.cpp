@@ -94,7 +94,7 @@ TEST(SmallPatternDatabase, FilesEveryPatternUnderItsKey) {
         30.0);
   }
   // The key the solver computes from a pattern's stars leads to the pattern's bucket, and the
-  // fingerprint matches; every pattern is within the edge limits.
+  // fingerprint and sub-bins match; every pattern is within the edge limits.
   const double max_chord = 2.0 * std::sin(0.5 * info.max_edge_rad);
   const double min_chord = 2.0 * std::sin(0.5 * info.min_edge_rad);
   for (std::uint32_t b = 0; b < info.bucket_count; ++b) {
@@ -109,6 +109,7 @@ TEST(SmallPatternDatabase, FilesEveryPatternUnderItsKey) {
       const std::uint64_t hash = pf::hash_key(pf::pattern_key(bins));
       EXPECT_EQ(pf::bucket_of(hash, info.bucket_count), b);
       EXPECT_EQ(pf::fingerprint_of(hash), view->fingerprint(p));
+      EXPECT_EQ(pf::sub_bins_of(g.ratios, info.ratio_bins), view->sub_bins(p));
       EXPECT_LE(g.largest_chord(), max_chord * (1.0 + 1e-6));
       EXPECT_GE(g.largest_chord(), min_chord * (1.0 - 1e-6));
     }

@@ -108,6 +108,7 @@ void add_cell_patterns(std::span<const catalog::CatalogStar> cone,
 struct FiledPattern {
   std::uint32_t bucket = 0;
   std::uint8_t fingerprint = 0;
+  std::uint8_t sub_bins = 0;
   std::uint64_t key = 0;
   std::array<std::uint32_t, 4> stars{};  // star-table indices, ascending
 };
@@ -197,6 +198,7 @@ std::vector<std::byte> build_pattern_database(const catalog::CatalogView& catalo
     const std::uint64_t hash = pf::hash_key(f.key);
     f.bucket = pf::bucket_of(hash, bucket_count);
     f.fingerprint = pf::fingerprint_of(hash);
+    f.sub_bins = pf::sub_bins_of(g.ratios, options.ratio_bins);
   }
   std::sort(filed.begin(), filed.end(), [](const FiledPattern& a, const FiledPattern& b) {
     if (a.bucket != b.bucket) return a.bucket < b.bucket;
@@ -241,6 +243,7 @@ std::vector<std::byte> build_pattern_database(const catalog::CatalogView& catalo
     for (int j = 0; j < 4; ++j)
       fmt::store_i24(p + 3 * j, static_cast<std::int32_t>(filed[k].stars[j]));
     p[12] = static_cast<std::byte>(filed[k].fingerprint);
+    p[13] = static_cast<std::byte>(filed[k].sub_bins);
   }
 
   std::byte* h = image.data();
