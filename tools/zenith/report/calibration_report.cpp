@@ -121,11 +121,15 @@ std::string figures(const json& r, const FrameImages& images) {
   }
   s += "</div>\n<h2>Figures 9–10: residual per star</h2>\n";
   s += "<figure>" +
-       report::per_star_svg(r, "d_ra_arcsec", "Fig. 9 residual in RA", "Δα = α^B − α (″)") +
+       report::per_star_svg(
+           r, "d_ra_arcsec", "Fig. 9 residual in RA",
+           "Δα = α<tspan baseline-shift=\"super\" font-size=\"9\">B</tspan> − α (″)") +
        "<figcaption>Fig. 9 — Δα per star (plain RA difference, as the "
        "seed).</figcaption></figure>\n";
   s += "<figure>" +
-       report::per_star_svg(r, "d_dec_arcsec", "Fig. 10 residual in Dec", "Δδ = δ − δ^B (″)") +
+       report::per_star_svg(
+           r, "d_dec_arcsec", "Fig. 10 residual in Dec",
+           "Δδ = δ − δ<tspan baseline-shift=\"super\" font-size=\"9\">B</tspan> (″)") +
        "<figcaption>Fig. 10 — Δδ per star (the seed's sign: reference minus "
        "calibrated).</figcaption></figure>\n";
   return s;

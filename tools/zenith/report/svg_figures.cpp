@@ -185,7 +185,7 @@ std::string residual_field_svg(const nlohmann::json& result, double magnificatio
 }
 
 std::string per_star_svg(const nlohmann::json& result, const std::string& key,
-                         const std::string& title, const std::string& y_label) {
+                         const std::string& title, const std::string& y_label_svg) {
   const nlohmann::json& stars = result["stars"];
   const double n = std::max<double>(1.0, static_cast<double>(stars.size()));
   double extent = 0.5, sum2 = 0.0, kept = 0.0;
@@ -247,8 +247,8 @@ std::string per_star_svg(const nlohmann::json& result, const std::string& key,
        "\" font-size=\"13\" text-anchor=\"middle\" fill=\"#374151\">star i (table order; " +
        "orange: rejected as outlier)</text>";
   s += "<text transform=\"translate(16," + n1(top + h / 2) +
-       ") rotate(-90)\" font-size=\"13\" text-anchor=\"middle\" fill=\"#374151\">" +
-       html_escape(y_label) + "</text>\n";
+       ") rotate(-90)\" font-size=\"13\" text-anchor=\"middle\" fill=\"#374151\">" + y_label_svg +
+       "</text>\n";
   return s + "</svg>\n";
 }
 

@@ -28,8 +28,9 @@ const char* frame_colour(std::size_t frame);
 std::string residual_field_svg(const nlohmann::json& result, double magnification);
 
 // The residual `key` ("d_ra_arcsec" or "d_dec_arcsec") of each star in table order, as bars,
-// with the +-RMS of the kept stars; `title` names the figure.
+// with the +-RMS of the kept stars; `title` names the figure; `y_label_svg` is SVG text content
+// (trusted markup: it may hold a <tspan>).
 std::string per_star_svg(const nlohmann::json& result, const std::string& key,
-                         const std::string& title, const std::string& y_label);
+                         const std::string& title, const std::string& y_label_svg);
 
 }  // namespace zenith::tools::report
