@@ -89,7 +89,12 @@ void write_record(const std::string& path, const calib::CalibrationSolution& sol
   calib::CalibrationParams::from_solution(solution, optics, solved_unix_s).serialise(record);
   std::ofstream out(path, std::ios::binary);
   out.write(reinterpret_cast<const char*>(record.data()), record.size());
-  if (!out) throw CommandError(ExitStatus::kUnreadableInput, path + ": cannot write");
+  if (!out) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path +
+                           ": cannot write the calibration record — choose a writable path "
+                           "with -o");
+  }
 }
 
 void run_calibrate(const CalibrateArgs& args) {
@@ -190,7 +195,9 @@ void run_calibrate(const CalibrateArgs& args) {
     throw CommandError(
         ExitStatus::kNoSolution,
         "the calibration is not valid: " + result["invalid_reasons"].get<std::string>() +
-            (args.output.empty() ? "" : "; " + args.output + " was not written"));
+            (args.output.empty() ? "" : "; " + args.output + " was not written") +
+            " — take more frames minutes apart, lengthen the exposure, or use --model 6; "
+            "--report FILE shows the residuals");
   }
   if (!args.output.empty()) write_record(args.output, *solution, optics, last_frame_unix_s);
   if (!args.json) {
