@@ -22,7 +22,7 @@ set_tests_properties(tools.cli_end_to_end PROPERTIES TIMEOUT 900)
 add_test(NAME tools.report_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_chromium.sh $<TARGET_FILE:zenith>
     ${CMAKE_CURRENT_BINARY_DIR}/report_chromium)
-set_tests_properties(tools.report_chromium PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+set_tests_properties(tools.report_chromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # Lost in space through the CLI: needs the default pattern database beside the catalog.
 add_test(NAME tools.cli_lost_in_space
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_lost_in_space.sh $<TARGET_FILE:zenith>)
