@@ -136,6 +136,23 @@ assert "CAL,GET transcript" in open(sys.argv[3], encoding="utf-8").read()
 print(f"CAL,GET transcript as previous: {by_transcript['max_shift_arcsec']:.2f}\" (record {by_record['max_shift_arcsec']:.2f}\")")
 PY
 
+# The comparison's arithmetic: a previous calibration that differs only by c + 1 px maps the
+# centre one pixel away in x', i.e. atan(p_x / f) = 10.856" for the seed's optics.
+python3 -c '
+import json, sys
+r = json.load(open(sys.argv[1])); r["params"]["c"] += 1.0
+json.dump(r, open(sys.argv[2], "w"))' "$work/result.json" "$work/shifted.json"
+"$zenith" calibrate "${frames[@]}" "${weather[@]}" --quiet --json --previous "$work/shifted.json" \
+  > "$work/vs_shifted.json"
+python3 -c '
+import json, math, sys
+c = json.load(open(sys.argv[1]))["comparison"]
+centre = [p for p in c["points"] if p["name"] == "centre"][0]
+want = math.degrees(math.atan(8.4208e-3 / 160)) * 3600
+assert abs(centre["shift_arcsec"] - want) < 0.01 and abs(centre["shift_x_px"] + 1) < 1e-9, (centre, want)
+print("comparison: c + 1 px moves the centre %.3f arcsec (expected %.3f)" % (centre["shift_arcsec"], want))
+' "$work/vs_shifted.json"
+
 # A calibration that is not valid (the base heading entered 15 deg wrong turns the camera
 # 12 deg, beyond the 10 deg limit): exit 4, no record, and a report that says why.
 set +e
