@@ -49,14 +49,22 @@ constexpr const char* kNominalMounting = "nominal (frames.md), no calibration ap
 
 calib::CalibrationParams load_calibration(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw CommandError(ExitStatus::kUnreadableInput, path + ": cannot open");
+  if (!in) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path +
+                           ": cannot open the calibration record — give the file that "
+                           "`zenith calibrate -o FILE` wrote");
+  }
   const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
                                 std::istreambuf_iterator<char>());
   const auto parsed = calib::CalibrationParams::parse(
       std::as_bytes(std::span<const char>(bytes.data(), bytes.size())));
   if (!parsed.ok()) {
     throw CommandError(ExitStatus::kUnreadableInput,
-                       path + ": " + std::string(calib::to_string(parsed.error())));
+                       path + " is not a usable calibration record: " +
+                           std::string(calib::to_string(parsed.error())) +
+                           " — give the file that `zenith calibrate -o FILE` wrote, or "
+                           "calibrate again");
   }
   return *parsed;
 }
@@ -327,7 +335,8 @@ void run_attitude(const AttitudeArgs& args) {
   }
   run_and_report(
       args, [&](nlohmann::json& results) { return prior_frames(args, results); },
-      "no valid attitude for some frames");
+      "no valid attitude for some frames: see their \"error\"; check the sky (clouds, "
+      "exposure, focus), the time and site, and --base-attitude / --prior-radius");
 }
 
 }  // namespace

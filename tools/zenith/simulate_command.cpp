@@ -45,7 +45,10 @@ CameraTruth load_camera_truth(const std::string& path) {
   CameraTruth t;
   if (!path.empty()) {
     std::ifstream in(path);
-    if (!in) throw CommandError(ExitStatus::kUnreadableInput, path + ": cannot open");
+    if (!in) {
+      throw CommandError(ExitStatus::kUnreadableInput,
+                         path + ": cannot open the truth camera file (--camera JSON)");
+    }
     try {
       const nlohmann::json j = nlohmann::json::parse(in);
       t.boresight_rotation_deg = j.value("boresight_rotation_deg", 0.0);
@@ -127,9 +130,12 @@ nlohmann::json truth_json(const CameraTruth& t, const hal::sim::RenderParams& re
 }
 
 void run_simulate(const SimulateArgs& args) {
-  if (!args.observing.utc) throw CommandError(ExitStatus::kUsage, "--utc is required");
+  if (!args.observing.utc)
+    throw CommandError(ExitStatus::kUsage,
+                       "--utc is required (ISO 8601, e.g. 2011-12-14T11:53:39.343Z)");
   if (!args.observing.lat_deg || !args.observing.lon_deg) {
-    throw CommandError(ExitStatus::kUsage, "--lat and --lon are required");
+    throw CommandError(ExitStatus::kUsage,
+                       "--lat and --lon are required (the site, deg north and east)");
   }
   OpenCatalog catalog(args.observing.catalog_file);
   CameraTruth truth = load_camera_truth(args.camera_file);
@@ -147,7 +153,8 @@ void run_simulate(const SimulateArgs& args) {
   config.render.noise_seed = args.seed;
   config.render.hot_pixel_seed = args.seed + 1000003;
   if (hal::parse_iso_utc(*args.observing.utc, config.start_utc_unix_ns) != hal::HalError::kNone) {
-    throw CommandError(ExitStatus::kUsage, "--utc is not ISO 8601: " + *args.observing.utc);
+    throw CommandError(ExitStatus::kUsage, "--utc is not ISO 8601: " + *args.observing.utc +
+                                               " (e.g. 2011-12-14T11:53:39.343Z)");
   }
   config.frame_count = 1;
   auto provider =
@@ -168,7 +175,9 @@ void run_simulate(const SimulateArgs& args) {
                                     : hal::write_fits(args.output.c_str(), frame, &site);
   if (written != hal::HalError::kNone) {
     throw CommandError(ExitStatus::kUnreadableInput,
-                       args.output + ": cannot write: " + hal::to_string(written));
+                       args.output + ": cannot write: " + hal::to_string(written) +
+                           " — choose a writable path with -o (.fits, or .pgm without time and "
+                           "site)");
   }
   const nlohmann::json t =
       truth_json(truth, camera.last_render_params(), iso_from_utc(spec.conditions.utc), base,
@@ -176,7 +185,10 @@ void run_simulate(const SimulateArgs& args) {
   if (!args.truth_file.empty()) {
     std::ofstream out(args.truth_file);
     out << t.dump(2) << "\n";
-    if (!out) throw CommandError(ExitStatus::kUnreadableInput, args.truth_file + ": cannot write");
+    if (!out) {
+      throw CommandError(ExitStatus::kUnreadableInput,
+                         args.truth_file + ": cannot write — choose a writable path with --truth");
+    }
   }
   std::cerr << "zenith simulate: " << args.output << ": " << provider->last_stars().size()
             << " stars in the field\n";
