@@ -16,7 +16,7 @@ add_test(NAME build_check.core_has_no_exceptions
 add_test(NAME build_check.module_dependencies
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.sh ${PROJECT_SOURCE_DIR})
 if(ZENITH_BUILD_TOOLS)
-  set(zenith_installed bin/zenith share/zenith/stars.zcat)
+  set(zenith_installed bin/zenith share/zenith/stars.zcat share/zenith/patterns.zpat)
   if(TARGET zenithd)
     list(APPEND zenith_installed bin/zenithd)
   endif()

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the build tree into a temporary prefix and checks the layout: programs under bin/,
-# the default catalog under share/zenith/.
+# the default catalog and pattern database under share/zenith/.
 set -euo pipefail
 build_dir=$1
 shift
