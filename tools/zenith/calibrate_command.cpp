@@ -58,8 +58,9 @@ std::string pipeline_failure(const firmware::FramePipeline& pipeline, firmware::
     detail += std::string(" (") +
               std::string(catalog::to_string(pipeline.last_identification_error())) + "; " +
               std::to_string(detected) +
-              " stars detected — lengthen the exposure, check focus and clouds, or "
-              "widen --prior-radius)";
+              " stars detected — lengthen the exposure, check focus and clouds, check the "
+              "time and site (--utc, --lat, --lon) and the base attitude, or widen "
+              "--prior-radius)";
   } else if (error == firmware::PipelineError::kAstrometry) {
     detail +=
         std::string(" (") + std::string(catalog::to_string(pipeline.last_astrometry_error())) + ")";
@@ -226,8 +227,9 @@ void register_calibrate_command(CLI::App& app) {
                   "Write the HTML calibration report here (also for a calibration that is not "
                   "valid)");
   cmd->add_option("--previous", args->previous,
-                  "Compare with this earlier calibration: a calibrate --json result or a "
-                  "calibration record (-o file, the flash store's record)");
+                  "Compare with this earlier calibration: a calibrate --json result, a "
+                  "calibration record (-o file, the flash store's record) or a saved "
+                  "$PZEN,CAL,GET answer");
   cmd->add_flag("--json", args->json, "Print the result as JSON (the input of `zenith report`)");
   cmd->add_flag("-q,--quiet", args->quiet, "No progress or per-frame lines on stderr");
   cmd->callback([args] { run_calibrate(*args); });

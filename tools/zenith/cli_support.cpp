@@ -63,7 +63,8 @@ calib::Optics load_optics(const std::string& path) {
     optics.width_px = j.value("width_px", optics.width_px);
     optics.height_px = j.value("height_px", optics.height_px);
   } catch (const nlohmann::json::exception& e) {
-    throw CommandError(ExitStatus::kUnreadableInput, path + ": " + e.what());
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       path + ": not a usable optics JSON file (" + e.what() + ")");
   }
   if (!optics.valid()) {
     throw CommandError(ExitStatus::kUnreadableInput,
@@ -94,7 +95,9 @@ LoadedFrame load_frame(const std::string& path) {
   if (error != hal::HalError::kNone) {
     std::string detail = frame.info.error_detail;
     throw CommandError(ExitStatus::kUnreadableInput,
-                       path + ": " + hal::to_string(error) + (detail.empty() ? "" : ": " + detail));
+                       path + ": " + hal::to_string(error) + (detail.empty() ? "" : ": " + detail) +
+                           " — give FITS frames (zenith simulate, or the camera's recordings) "
+                           "or binary PGM (P5) frames");
   }
   return frame;
 }
