@@ -1,7 +1,7 @@
 # Bare-metal build of the freestanding core (calib, catalog reader) for a Cortex-M7 with the
 # double-precision FPU (e.g. STM32H7), Debian gcc-arm-none-eabi + libstdc++-arm-none-eabi-newlib.
 # Used with ZENITH_CORE_ONLY=ON through the cortex-m7 preset. Programs link with newlib-nano and
-# no system calls (nosys); the link check in toolchain/cortex_m7/ supplies the startup code.
+# no system calls (nosys); the link check in tests/build_checks/cortex_m7/ brings the start-up.
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 set(CMAKE_C_COMPILER arm-none-eabi-gcc)

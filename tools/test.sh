@@ -2,8 +2,8 @@
 # The whole test suite, from a fresh clone: install the packages, check the formatting, build
 # and test the host with ASan + UBSan (assertions on; the tools, the install layout and the
 # CLI end to end included), the aarch64 cross build with its tests under qemu, the Cortex-M7
-# core link check (size printed, heap a link error), and a bounded run of every libFuzzer
-# target.
+# core images (size printed, heap a link error, run under qemu-arm), and a bounded run of every
+# libFuzzer target.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
