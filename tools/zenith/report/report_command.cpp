@@ -1,6 +1,6 @@
 // `zenith report CALIB_RESULT.json -o report.html [--previous OLD]`: the HTML calibration
 // report of a `zenith calibrate --json` result, optionally compared with an earlier calibration
-// (another result, or the calibration record the sensor holds).
+// (another result, the calibration record the sensor holds, or a saved $PZEN,CAL,GET answer).
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -71,8 +71,9 @@ void register_report_command(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--output", args->output, "The HTML file to write")->required();
   cmd->add_option("--previous", args->previous,
-                  "Compare with this earlier calibration: a calibrate --json result or a "
-                  "calibration record (-o file, the flash store's record)");
+                  "Compare with this earlier calibration: a calibrate --json result, a "
+                  "calibration record (-o file, the flash store's record) or a saved "
+                  "$PZEN,CAL,GET answer");
   cmd->add_flag("-q,--quiet", args->quiet, "No message on stderr");
   cmd->callback([args] { run_report(*args); });
 }
