@@ -15,8 +15,6 @@ namespace pf = pattern_format;
 
 namespace {
 
-// Detections read from the input before the brightest kMaxDetections are kept.
-constexpr std::size_t kMaxInput = 4096;
 // Probe keys of one detected pattern at most (3 bins per ratio).
 constexpr std::size_t kMaxProbes = 243;
 // Largest edge error of a matched pattern, in pattern tolerances (the per-edge tolerance is
@@ -94,8 +92,8 @@ LostInSpaceSolver::LostInSpaceSolver(const CatalogView& catalog,
 
 std::size_t LostInSpaceSolver::rank_detections(std::span<const Detection> detections) {
   std::size_t n = 0;
-  std::array<std::uint16_t, kMaxInput> all{};
-  for (std::size_t i = 0; i < detections.size() && i < kMaxInput; ++i) {
+  std::array<std::uint16_t, kMaxLostInSpaceInput>& all = ranked_;
+  for (std::size_t i = 0; i < detections.size() && i < kMaxLostInSpaceInput; ++i) {
     const Detection& d = detections[i];
     if (!std::isfinite(d.x_px) || !std::isfinite(d.y_px) || !std::isfinite(d.flux)) continue;
     all[n++] = static_cast<std::uint16_t>(i);

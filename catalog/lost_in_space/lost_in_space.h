@@ -30,6 +30,8 @@ namespace zenith::catalog {
 
 // Brightest detections that form patterns (the rest only verify).
 inline constexpr std::size_t kMaxLostInSpacePatternDetections = 24;
+// Detections read from the input (the brightest kMaxDetections of them are used).
+inline constexpr std::size_t kMaxLostInSpaceInput = 4096;
 
 enum class LostInSpaceError {
   kBadInput,              // non-finite or non-positive optics, bad configuration
@@ -107,10 +109,11 @@ class LostInSpaceSolver {
 
   const LostInSpaceConfig& config() const { return config_; }
 
-  // Identifies `detections` (centred pixels of frames.md with a brightness, any order; the
-  // brightest kMaxDetections are used) with no prior, for the nominal `camera` (true focal
-  // length within config().focal_tolerance). On success fills `out`. Errors: kBadInput,
-  // kDatabaseMismatch, kTooFewDetections, kInsufficientEvidence, kDeadline, kBudgetExhausted.
+  // Identifies `detections` (centred pixels of frames.md with a brightness, any order; of the
+  // first kMaxLostInSpaceInput, the brightest kMaxDetections are used) with no prior, for the
+  // nominal `camera` (true focal length within config().focal_tolerance). On success fills `out`.
+  // Errors: kBadInput, kDatabaseMismatch, kTooFewDetections, kInsufficientEvidence, kDeadline,
+  // kBudgetExhausted.
   Status<LostInSpaceError> solve(std::span<const Detection> detections,
                                  const IdentificationCamera& camera, const SolveDeadline& deadline,
                                  LostInSpaceResult& out);
@@ -138,6 +141,7 @@ class LostInSpaceSolver {
   IdentificationCamera camera_{};
   std::size_t detections_used_ = 0;
   std::size_t hypotheses_ = 0;
+  std::array<std::uint16_t, kMaxLostInSpaceInput> ranked_{};
   std::array<std::uint16_t, kMaxDetections> by_flux_{};
   std::array<Eigen::Vector3d, kMaxLostInSpacePatternDetections> pattern_dirs_cam_{};
   std::array<CatalogStar, kMaxCandidates> cone_{};
