@@ -344,6 +344,8 @@ void run_attitude(const AttitudeArgs& args) {
 void register_attitude_command(CLI::App& app) {
   auto args = std::make_shared<AttitudeArgs>();
   CLI::App* cmd = app.add_subcommand("attitude", "Attitude of the base from calibrated frames");
+  cmd->footer(
+      "Example: zenith attitude tilted*.fits --calib zenith.zcal --base-attitude 37,2,-1.5");
   cmd->add_option("frames", args->frames, "FITS or PGM frames")->required();
   cmd->add_option("--calib", args->calib_file,
                   "Calibration record (zenith calibrate -o); required unless --lost-in-space");

@@ -217,6 +217,9 @@ void run_calibrate(const CalibrateArgs& args) {
 void register_calibrate_command(CLI::App& app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = app.add_subcommand("calibrate", "Calibrate the sensor from zenith frames");
+  cmd->footer(
+      "Example: zenith calibrate zenith0.fits zenith1.fits zenith2.fits --pressure 1013 "
+      "--temperature 5 -o zenith.zcal --report report.html");
   cmd->add_option("frames", args->frames, "FITS or PGM frames (several: multi-frame)")->required();
   add_observing_options(*cmd, args->observing);
   cmd->add_option("--model", args->model, "6 or 14 parameters")->check(CLI::IsMember({6, 14}));

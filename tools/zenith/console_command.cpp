@@ -301,17 +301,27 @@ struct Setting {
   const char* values;  // the positional arguments' description
   std::size_t count;   // 0: one to four names
   bool needs_unlock;
+  const char* example;  // values of the help's example
 };
 constexpr Setting kSettings[] = {
-    {"base", "BASE", "HEADING PITCH ROLL: base attitude for a factory calibration, deg", 3, false},
+    {"base", "BASE", "HEADING PITCH ROLL: base attitude for a factory calibration, deg", 3, false,
+     "0 0 0"},
     {"weather", "WEATHER", "PRESSURE_HPA TEMPERATURE_C HUMIDITY: for refraction (0 hPa: none)", 3,
-     false},
-    {"site", "SITE", "LAT LON HEIGHT_M: deg north, deg east, m above the ellipsoid", 3, false},
-    {"dut1", "DUT1", "SECONDS: UT1 - UTC", 1, false},
-    {"optics", "OPTICS", "FOCAL_MM PITCH_X_UM PITCH_Y_UM: nominal optics", 3, true},
-    {"rate", "RATE", "HZ: attitude output rate", 1, false},
-    {"output", "OUTPUT", "NAME...: one to four of ATT HDT THS PASHR, or NONE", 0, false},
+     false, "1013.25 15.5 0.4"},
+    {"site", "SITE", "LAT LON HEIGHT_M: deg north, deg east, m above the ellipsoid", 3, false,
+     "38.5222222 121.3944444 50"},
+    {"dut1", "DUT1", "SECONDS: UT1 - UTC", 1, false, "-0.1234"},
+    {"optics", "OPTICS", "FOCAL_MM PITCH_X_UM PITCH_Y_UM: nominal optics", 3, true,
+     "--code CODE 160 8.42083 8.38646"},
+    {"rate", "RATE", "HZ: attitude output rate", 1, false, "5"},
+    {"output", "OUTPUT", "NAME...: one to four of ATT HDT THS PASHR, or NONE", 0, false,
+     "ATT THS PASHR"},
 };
+
+// "Example: zenith console --serial /dev/ttyUSB0 <what>" as a command's help footer.
+void example(CLI::App& cmd, const std::string& what) {
+  cmd.footer("Example: zenith console --serial /dev/ttyUSB0 " + what);
+}
 
 struct SetArgs {
   std::vector<std::string> values;
@@ -323,6 +333,8 @@ void register_settings(CLI::App& console, const std::shared_ptr<ConsoleArgs>& ar
   CLI::App* get = console.add_subcommand("get", "Read a setting of the device");
   set->require_subcommand(1);
   get->require_subcommand(1);
+  example(*set, "set site 38.5222222 121.3944444 50");
+  example(*get, "get site");
   for (const Setting& s : kSettings) {
     auto set_args = std::make_shared<SetArgs>();
     CLI::App* cmd = set->add_subcommand(s.name, std::string("Set ") + s.values);
@@ -332,6 +344,7 @@ void register_settings(CLI::App& console, const std::shared_ptr<ConsoleArgs>& ar
     if (s.needs_unlock) {
       cmd->add_option("--code", set_args->code, "Maintenance code: UNLOCK first (this needs it)");
     }
+    example(*cmd, std::string("set ") + s.name + " " + s.example);
     const std::string word = s.word;
     cmd->callback(with_session(args, [set_args, word](Session& session) {
       if (!set_args->code.empty()) session.unlock(set_args->code);
@@ -340,6 +353,7 @@ void register_settings(CLI::App& console, const std::shared_ptr<ConsoleArgs>& ar
       session.simple(fields);
     }));
     CLI::App* read = get->add_subcommand(s.name, std::string("Read ") + s.values);
+    example(*read, std::string("get ") + s.name);
     read->callback(with_session(args, [word](Session& session) { session.simple({"GET", word}); }));
   }
 }
@@ -371,10 +385,12 @@ void register_console(CLI::App& app) {
   auto code = std::make_shared<std::string>();
   CLI::App* unlock = console->add_subcommand("unlock", "UNLOCK with the maintenance code (600 s)");
   unlock->add_option("--code", *code, "Maintenance code (4..32 characters)")->required();
+  example(*unlock, "unlock --code CODE");
   unlock->callback(with_session(args, [code](Session& session) { session.unlock(*code); }));
 
   CLI::App* cal = console->add_subcommand("cal", "Calibration: factory, self, status, get, ...");
   cal->require_subcommand(1);
+  example(*cal, "cal status");
   auto factory_args = std::make_shared<CalibrationArgs>();
   CLI::App* factory = cal->add_subcommand(
       "factory", "Factory calibration (base level, fiducial north): UNLOCK then CAL,FACTORY");
@@ -389,23 +405,27 @@ void register_console(CLI::App& app) {
   CLI::App* self = cal->add_subcommand(
       "self", "Self-calibration on the ship (the INS sends the carrier attitude, PASHR/PRDID)");
   add_calibration_options(*self, *self_args);
-  self->footer("Example: zenith console --serial /dev/ttyUSB0 cal self --frames 8");
+  example(*self, "cal self --frames 8");
   self->callback(
       with_session(args, [self_args](Session& session) { session.calibrate("SELF", *self_args); }));
-  cal->add_subcommand("status", "Progress of the running calibration")
-      ->callback(with_session(args, [](Session& session) {
-        session.simple({"CAL", "STATUS"});
-      }));
-  cal->add_subcommand("get", "The stored calibration: who made it, quality, parameters")
-      ->callback(with_session(args, [](Session& session) { session.calibration_get(); }));
-  cal->add_subcommand("abort", "Stop the running calibration (stored parameters stay)")
-      ->callback(with_session(args, [](Session& session) {
-        session.simple({"CAL", "ABORT"});
-      }));
+  example(*cal->add_subcommand("status", "Progress of the running calibration"), "cal status");
+  example(*cal->add_subcommand("get", "The stored calibration: who made it, quality, parameters"),
+          "cal get");
+  example(*cal->add_subcommand("abort", "Stop the running calibration (stored parameters stay)"),
+          "cal abort");
+  cal->get_subcommand("status")->callback(with_session(args, [](Session& session) {
+    session.simple({"CAL", "STATUS"});
+  }));
+  cal->get_subcommand("get")->callback(
+      with_session(args, [](Session& session) { session.calibration_get(); }));
+  cal->get_subcommand("abort")->callback(with_session(args, [](Session& session) {
+    session.simple({"CAL", "ABORT"});
+  }));
   auto restore_code = std::make_shared<std::string>();
   CLI::App* restore =
       cal->add_subcommand("restore", "Go back to the previous stored calibration (needs UNLOCK)");
   restore->add_option("--code", *restore_code, "Maintenance code: UNLOCK first");
+  example(*restore, "cal restore --code CODE");
   restore->callback(with_session(args, [restore_code](Session& session) {
     if (!restore_code->empty()) session.unlock(*restore_code);
     session.simple({"CAL", "RESTORE"});
@@ -413,13 +433,16 @@ void register_console(CLI::App& app) {
 
   register_settings(*console, args);
 
-  console->add_subcommand("follow", "Show the attitude output as a live line (Ctrl-C ends)")
-      ->callback(with_session(args, [](Session& session) { session.follow(); }));
+  CLI::App* follow =
+      console->add_subcommand("follow", "Show the attitude output as a live line (Ctrl-C ends)");
+  example(*follow, "follow   (or --count N, --duration S, --raw)");
+  follow->callback(with_session(args, [](Session& session) { session.follow(); }));
 
   auto words = std::make_shared<std::vector<std::string>>();
   CLI::App* send = console->add_subcommand(
       "send", "Send any $PZEN command by its fields and show the answer (e.g. send GET SITE)");
   send->add_option("fields", *words, "Fields after $PZEN")->required();
+  example(*send, "send GET SITE");
   send->callback(with_session(args, [words](Session& session) { session.simple(*words); }));
 }
 

@@ -10,6 +10,10 @@
 int main(int argc, char** argv) {
   CLI::App app{"Zenith star sensor host tool"};
   app.require_subcommand(1);
+  app.footer(
+      "Start with `bash tools/demo.sh` (a simulated factory calibration end to end); every "
+      "command has --help.\nExit status: 0 valid result, 2 usage error, 3 unreadable input "
+      "(or device), 4 no valid solution (or NAK).");
   app.set_version_flag("--version", zenith::tools::software_version_text());
   zenith::tools::register_catalog_command(app);
   zenith::tools::register_simulate_command(app);

@@ -199,6 +199,9 @@ void run_simulate(const SimulateArgs& args) {
 void register_simulate_command(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* cmd = app.add_subcommand("simulate", "Render a simulated sky frame and its truth");
+  cmd->footer(
+      "Example: zenith simulate -o zenith.fits --utc 2011-12-14T11:53:39.343Z --lat 38.5222 "
+      "--lon 121.3944 --height 50 --truth zenith.json");
   cmd->add_option("-o,--output", args->output, "Frame to write (.fits or .pgm)")->required();
   add_observing_options(*cmd, args->observing);
   cmd->add_option("--camera", args->camera_file, "Truth camera JSON (default: nominal camera)");

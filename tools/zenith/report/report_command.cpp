@@ -67,6 +67,9 @@ void register_report_command(CLI::App& app) {
   auto args = std::make_shared<ReportArgs>();
   CLI::App* cmd = app.add_subcommand(
       "report", "Write the HTML calibration report of a `zenith calibrate --json` result");
+  cmd->footer(
+      "Example: zenith calibrate zenith*.fits --json > result.json && zenith report result.json "
+      "-o report.html");
   cmd->add_option("result", args->result, "The JSON that `zenith calibrate --json` printed")
       ->required();
   cmd->add_option("-o,--output", args->output, "The HTML file to write")->required();
