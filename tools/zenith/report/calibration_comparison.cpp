@@ -10,6 +10,8 @@
 #include <sstream>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "calib/calibration.h"
 #include "firmware/protocol/nmea.h"
 #include "hal/frame_file/frame_file.h"
