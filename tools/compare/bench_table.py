@@ -65,10 +65,11 @@ def main():
               f"{'≤ ' + fmt_us(target) if target else ''} | {met} |")
     reps = next((r.get("repetitions") for r in rows.values() if r.get("repetitions")), "?")
     print()
-    print(f"Medians over {reps} repetitions (Google Benchmark {ctx.get('library_version', '')}"
-          f", library build type {ctx.get('library_build_type', '?')}). Wall time counts the "
-          "other processes of a shared machine; CPU time is the process's own, so targets are "
-          "judged on it.")
+    version = ctx.get("library_version")
+    print(f"Medians over {reps} repetitions (Google Benchmark{' ' + version if version else ''}; "
+          f"it reports its own library as a {ctx.get('library_build_type', '?')} build, the "
+          "measured code is the host-release preset, -O3). Wall time counts the other processes "
+          "of a shared machine; CPU time is the process's own, so targets are judged on it.")
     if missed:
         print(f"Targets missed: {', '.join(missed)}.")
     print()
