@@ -11,7 +11,9 @@
 # validate it). Under qemu-user the process is the emulator: its RSS holds the guest's
 # memory plus qemu's own (translated code, its heap); the emulator's own share is shown as the
 # RSS of qemu running an empty aarch64 program. There is no guest-only figure: the host run is
-# the closest measurement of what zenithd itself keeps resident.
+# the closest measurement of what zenithd itself keeps resident. Each run is measured without
+# and (when it has been built) with the lost-in-space pattern database, which zenithd maps and
+# validates at start-up.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 frames=${1:-20}
@@ -66,41 +68,87 @@ peak_rss() {
   echo "$(tail -n 1 "$work/maxrss") $anon $file"
 }
 
-# zenithd's arguments for a simulated run with the catalog $1.
+# zenithd's arguments for a simulated run of $frames frames: the catalog $1 and, when given,
+# the lost-in-space pattern database $2.
 zenithd_args() {
   printf '%s\n' --camera "$camera" --serial stdio --flash "file:$work/flash" --catalog "$1" \
     --frames "$frames"
+  if [ -n "${2:-}" ]; then printf '%s\n' --patterns "$2"; fi
 }
+
+# zenithd arguments for the catalog of the share folder $1 and the pattern database $2; with
+# none, the catalog is linked from a folder that has no default database either.
+run_args() {
+  local share=$1 patterns=${2:-}
+  if [ -n "$patterns" ]; then
+    zenithd_args "$share/stars.zcat" "$patterns"
+  else
+    mkdir -p "$work/no-patterns"
+    ln -sf "$(realpath "$share/stars.zcat")" "$work/no-patterns/stars.zcat"
+    zenithd_args "$work/no-patterns/stars.zcat"
+  fi
+}
+
+# One table row: the peak RSS of zenithd $2 with the share folder $3 and pattern database $4
+# (empty: none), behind the emulator words $5...
+rss_row() {
+  local label=$1 program=$2 share=$3 patterns=$4 measured peak anon file
+  shift 4
+  mapfile -t args < <(run_args "$share" "$patterns")
+  rm -f "$work/flash"
+  measured=$(peak_rss "$@" "$program" "${args[@]}")
+  read -r peak anon file <<<"$measured"
+  printf '%-46s peak %7s   RssAnon %7s   RssFile %7s\n' "$label" "$peak" "$anon" "$file"
+}
+
+# The pattern database of each tree, if built. The file is the same on every architecture (it
+# is checked against the catalog at start-up): the aarch64 run borrows the host's when its own
+# tree has none and the two catalogs are the same bytes.
+host_patterns=$host_build/share/zenith/patterns.zpat
+[ -f "$host_patterns" ] || host_patterns=""
+a64_patterns=$a64/share/zenith/patterns.zpat
+if [ ! -f "$a64_patterns" ]; then
+  a64_patterns=""
+  if [ -n "$host_patterns" ] &&
+    cmp -s "$a64/share/zenith/stars.zcat" "$host_build/share/zenith/stars.zcat"; then
+    a64_patterns=$host_patterns
+  fi
+fi
 
 echo "== zenithd, aarch64 (size, bytes)"
 aarch64-linux-gnu-size "$a64/bin/zenithd"
 echo "== zenithd, host x86-64 (size, bytes)"
 size "$host_build/bin/zenithd"
 
-mapfile -t a64_args < <(zenithd_args "$a64/share/zenith/stars.zcat")
-mapfile -t host_args < <(zenithd_args "$host_build/share/zenith/stars.zcat")
-rm -f "$work/flash"
-read -r a64_hwm a64_anon a64_file < <(peak_rss qemu-aarch64 -L /usr/aarch64-linux-gnu \
-  "$a64/bin/zenithd" "${a64_args[@]}")
+echo "== peak RSS, $frames simulated frames (kB)"
+emulator=(qemu-aarch64 -L /usr/aarch64-linux-gnu)
+rss_row "qemu-aarch64 zenithd" "$a64/bin/zenithd" "$a64/share/zenith" "" "${emulator[@]}"
+if [ -n "$a64_patterns" ]; then
+  rss_row "qemu-aarch64 zenithd + pattern database" "$a64/bin/zenithd" "$a64/share/zenith" \
+    "$a64_patterns" "${emulator[@]}"
+fi
+rss_row "host x86-64 zenithd" "$host_build/bin/zenithd" "$host_build/share/zenith" ""
+if [ -n "$host_patterns" ]; then
+  rss_row "host x86-64 zenithd + pattern database" "$host_build/bin/zenithd" \
+    "$host_build/share/zenith" "$host_patterns"
+fi
 printf 'int main(void) { return 0; }\n' >"$work/empty.c"
 aarch64-linux-gnu-gcc -O2 "$work/empty.c" -o "$work/empty"
-read -r qemu_hwm _ _ < <(peak_rss qemu-aarch64 -L /usr/aarch64-linux-gnu "$work/empty")
-rm -f "$work/flash"
-read -r host_hwm host_anon host_file < <(peak_rss "$host_build/bin/zenithd" "${host_args[@]}")
+qemu_measured=$(peak_rss "${emulator[@]}" "$work/empty")
+read -r qemu_peak _ _ <<<"$qemu_measured"
+printf '%-46s peak %7s\n' "qemu-aarch64 running an empty main()" "$qemu_peak"
 
-echo "== peak RSS, $frames simulated frames (kB)"
-printf '%-34s peak %7s   RssAnon %7s   RssFile %7s\n' \
-  "qemu-aarch64 running zenithd" "$a64_hwm" "$a64_anon" "$a64_file" \
-  "host x86-64 zenithd" "$host_hwm" "$host_anon" "$host_file"
-printf '%-34s peak %7s\n' "qemu-aarch64 running empty main()" "$qemu_hwm"
 if command -v valgrind >/dev/null; then
   # Frames take no heap (tests/firmware/zenithd_heap_frames.sh): what zenithd allocates is its
   # start-up, counted here by valgrind on the host program for a short run.
   echo "== heap of the host zenithd (valgrind memcheck, 2 frames; all of it at start-up)"
-  mapfile -t short_args < <(frames=2 zenithd_args "$host_build/share/zenith/stars.zcat")
-  rm -f "$work/flash"
-  printf '%s' "$input" | valgrind --tool=memcheck "$host_build/bin/zenithd" "${short_args[@]}" \
-    2>&1 >/dev/null | sed -n 's/.*total heap usage: /total heap usage: /p'
+  for patterns in "" ${host_patterns:+"$host_patterns"}; do
+    mapfile -t short_args < <(frames=2 run_args "$host_build/share/zenith" "$patterns")
+    rm -f "$work/flash"
+    printf '%s: ' "${patterns:-no pattern database}"
+    printf '%s' "$input" | valgrind --tool=memcheck "$host_build/bin/zenithd" "${short_args[@]}" \
+      2>&1 >/dev/null | sed -n 's/.*total heap usage: //p'
+  done
 fi
 echo "== Cortex-M7 core image (bytes; bss includes .sram123 and the 32 KB stack)"
 arm-none-eabi-size build/cortex-m7/tests/build_checks/cortex_m7/zenith_m7_core.elf
