@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -38,6 +39,27 @@ std::vector<std::string> example_lines(const std::string& document) {
       in_block = !in_block;
     } else if (in_block && !line.empty() && line[0] == '$') {
       lines.push_back(line);
+    }
+  }
+  return lines;
+}
+
+// The worked examples' transcript lines inside ``` blocks: "> $..." sent by the host, "< $..."
+// sent by the device.
+struct TranscriptLine {
+  bool from_host = false;
+  std::string text;
+};
+std::vector<TranscriptLine> transcript_lines(const std::string& document) {
+  std::vector<TranscriptLine> lines;
+  std::istringstream in(document);
+  std::string line;
+  bool in_block = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("```", 0) == 0) {
+      in_block = !in_block;
+    } else if (in_block && (line.rfind("> $", 0) == 0 || line.rfind("< $", 0) == 0)) {
+      lines.push_back({line[0] == '>', line.substr(2)});
     }
   }
   return lines;
@@ -118,6 +140,60 @@ TEST_F(ProtocolDocumentFormatTest, ResponsesAreWrittenAsDocumented) {
   expect_documented(format_nak(buffer_, CommandId::kUnknown, NakCode::kUnknownCommand));
   expect_documented(format_cal_done(buffer_, {true, 187, 1.234, 0.987, ""}));
   expect_documented(format_cal_done(buffer_, {false, 4, 0.0, 0.0, "too few stars, need 6"}));
+}
+
+// Section 7: every transcript line is a valid sentence, the host's are commands (or INS input)
+// and the device's are its output; each NAK is the one the parser gives for a malformed command
+// and what format_nak writes, each ACK of a setting, UNLOCK or calibration command what
+// format_ack writes with the settings the session has set so far.
+TEST_F(ProtocolDocumentFormatTest, WorkedExamplesAreWhatTheCodeWrites) {
+  const auto lines = transcript_lines(document_);
+  ASSERT_GE(lines.size(), 60u);
+  Settings settings;
+  CommandId id = CommandId::kUnknown;
+  std::optional<Command> command;
+  std::optional<NakCode> syntax_error;
+  int answers_checked = 0;
+  for (const TranscriptLine& line : lines) {
+    const auto sentence = parse_sentence(line.text);
+    ASSERT_TRUE(sentence.ok()) << line.text << ": " << to_string(sentence.error());
+    if (line.from_host) {
+      if (sentence->type == SentenceType::kPashr) {
+        EXPECT_TRUE(parse_pashr(*sentence).ok()) << line.text;
+        continue;
+      }
+      ASSERT_EQ(sentence->type, SentenceType::kPzen) << line.text;
+      EXPECT_FALSE(is_device_output(*sentence)) << line.text;
+      id = identify_command(*sentence);
+      const auto parsed = parse_command(*sentence);
+      command = parsed.ok() ? std::optional<Command>(*parsed) : std::nullopt;
+      syntax_error = parsed.ok() ? std::nullopt : std::optional<NakCode>(parsed.error());
+      continue;
+    }
+    EXPECT_TRUE(is_device_output(*sentence)) << line.text;
+    const auto& f = sentence->fields;
+    std::optional<SentenceResult> expected;
+    if (f[0] == "NAK") {
+      const auto code = parse_unsigned(f[2]);
+      ASSERT_TRUE(code.has_value()) << line.text;
+      if (syntax_error) {
+        EXPECT_EQ(*code, static_cast<std::uint32_t>(*syntax_error)) << line.text;
+      }
+      expected = format_nak(buffer_, id, static_cast<NakCode>(*code));
+    } else if (f[0] == "ACK" && command &&
+               (is_setting_command(id) || id == CommandId::kUnlock ||
+                id == CommandId::kCalFactory || id == CommandId::kCalSelf ||
+                id == CommandId::kCalAbort)) {
+      apply_setting(*command, settings);
+      expected = format_ack(buffer_, *command, settings);
+    }
+    if (!expected) continue;
+    ASSERT_TRUE(expected->ok()) << line.text;
+    const std::string written(**expected);
+    EXPECT_EQ(written.substr(0, written.size() - 2), line.text);
+    ++answers_checked;
+  }
+  EXPECT_GE(answers_checked, 17);
 }
 
 TEST_F(ProtocolDocumentFormatTest, FrameOutputIsWrittenAsDocumented) {
