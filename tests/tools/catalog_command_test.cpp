@@ -12,6 +12,7 @@
 #include <string>
 
 #include "catalog/astrometry.h"
+#include "tests/tools/process_runner.h"
 
 namespace {
 
@@ -129,6 +130,28 @@ TEST(CatalogCommand, BuildWritesACatalogThatInfoReads) {
   EXPECT_EQ(described["size_bytes"], std::filesystem::file_size(file));
   EXPECT_GT(described["stars"].get<int>(), 400);
   EXPECT_LT(described["stars"].get<int>(), 1000);
+  std::filesystem::remove(file);
+}
+
+// Progress on a terminal (stderr), none with --quiet or when stderr is not a terminal.
+TEST(CatalogCommand, BuildShowsProgressOnATerminalOnly) {
+  const auto file = temp_path("progress.zcat");
+  const std::string cli = ZENITH_CLI;
+  const auto shown = zenith::tools::test::run_on_terminal(
+      {cli, "catalog", "build", "--mag-limit", "3", "-o", file.string()});
+  ASSERT_EQ(shown.exit_code, 0) << shown.out;
+  for (const char* part : {"\r\033[Kcatalog build: reading stars_0_0v0_8.cat (0/5 files), 0 "
+                           "stars so far, 0%",
+                           "reading hip_pm.dat (4/5 files)", "encoding (5/5 files)", "83%"}) {
+    EXPECT_NE(shown.out.find(part), std::string::npos) << part << "\n" << shown.out;
+  }
+  const auto quiet = zenith::tools::test::run_on_terminal(
+      {cli, "catalog", "build", "--quiet", "--mag-limit", "3", "-o", file.string()});
+  ASSERT_EQ(quiet.exit_code, 0);
+  EXPECT_EQ(quiet.out.find("catalog build:"), std::string::npos) << quiet.out;
+  const CliRun piped = zenith("catalog build --mag-limit 3 -o " + file.string() + " 2>&1");
+  ASSERT_EQ(piped.exit_code, 0);
+  EXPECT_EQ(piped.output.find("catalog build:"), std::string::npos) << piped.output;
   std::filesystem::remove(file);
 }
 

@@ -149,6 +149,40 @@ TEST_F(ConsoleOnPty, DrivesAFullFactoryCalibration) {
   EXPECT_TRUE(contains(restore.err, "no earlier calibration to go back to")) << restore.err;
 }
 
+// On a terminal the calibration shows a live progress line and `follow` rewrites one line;
+// --quiet and output that is not a terminal (the other tests) get no progress.
+TEST_F(ConsoleOnPty, OnATerminalProgressAndAttitudeAreLiveLines) {
+  set_site_and_weather();
+  const std::vector<std::string> console_argv = {ZENITH_CLI, "console", "--serial",
+                                                 folder_ / "host"};
+  auto with = [&](std::vector<std::string> args) {
+    std::vector<std::string> argv = console_argv;
+    argv.insert(argv.end(), args.begin(), args.end());
+    return argv;
+  };
+  const ProcessResult cal = run_on_terminal(
+      with({"cal", "factory", "--code", kCode, "--frames", "4", "--spacing", "250"}));
+  ASSERT_EQ(cal.exit_code, 0) << cal.out;
+  EXPECT_TRUE(contains(cal.out, "\r\033[Kcalibrating: 0 of 4 frames | ") ||
+              contains(cal.out, "\r\033[Kfactory calibration: "))
+      << cal.out;
+  EXPECT_TRUE(contains(cal.out, "CAL DONE: valid calibration")) << cal.out;
+
+  const ProcessResult follow = run_on_terminal(with({"follow", "--count", "3"}));
+  ASSERT_EQ(follow.exit_code, 0) << follow.out;
+  std::size_t rewrites = 0;
+  for (std::size_t at = follow.out.find("\r\033[K"); at != std::string::npos;
+       at = follow.out.find("\r\033[K", at + 1)) {
+    ++rewrites;
+  }
+  EXPECT_EQ(rewrites, 3u) << follow.out;
+  EXPECT_TRUE(contains(follow.out, "base, calibration #")) << follow.out;
+
+  const ProcessResult quiet = run_on_terminal(
+      with({"--quiet", "cal", "self", "--frames", "1", "--spacing", "0", "--done-timeout", "1"}));
+  EXPECT_FALSE(contains(quiet.out, "\r\033[K")) << quiet.out;
+}
+
 TEST_F(ConsoleOnPty, RefusedCommandsShowTheNakTextAndExit4) {
   struct Case {
     std::vector<std::string> args;

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -107,6 +109,45 @@ inline ProcessResult wait_for(const Process& p,
 inline ProcessResult run(const std::vector<std::string>& argv, const std::string& base,
                          std::chrono::seconds limit = std::chrono::seconds(600)) {
   return wait_for(spawn(argv, base), limit);
+}
+
+// Runs the program with stdout and stderr on a pseudo-terminal (isatty() true), as a person at
+// a terminal would; returns what the terminal showed (in `out`) and the exit status.
+inline ProcessResult run_on_terminal(const std::vector<std::string>& argv,
+                                     std::chrono::seconds limit = std::chrono::seconds(600)) {
+  ProcessResult result;
+  int master = -1;
+  const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
+  if (pid < 0) return result;
+  if (pid == 0) {
+    std::vector<std::string> args = argv;
+    std::vector<char*> pointers;
+    for (std::string& a : args) pointers.push_back(a.data());
+    pointers.push_back(nullptr);
+    ::execv(pointers[0], pointers.data());
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  char buffer[4096];
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd fd{master, POLLIN, 0};
+    if (::poll(&fd, 1, 100) <= 0) continue;
+    const ssize_t n = ::read(master, buffer, sizeof buffer);
+    if (n <= 0) break;  // EIO: the program closed its terminal
+    result.out.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(master);
+  int status = 0;
+  while (::waitpid(pid, &status, WNOHANG) != pid) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      return result;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
+  return result;
 }
 
 // Sends `signal_number` and waits.
