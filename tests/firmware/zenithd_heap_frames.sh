@@ -22,6 +22,13 @@ sentence() {
   printf '$%s*%02X\r\n' "$body" "$sum"
 }
 input="$(sentence PZEN,SET,SITE,38.5222222,121.3944444,50)$(sentence PZEN,SET,WEATHER,1013,5,0.5)"
+# Under valgrind the catalog is linked from a folder without the lost-in-space pattern
+# database beside it: validating its 56 MB there takes a minute, and it is start-up only.
+if [ "$mode" = valgrind ]; then
+  mkdir "$work/catalog"
+  ln -s "$(realpath "$catalog")" "$work/catalog/stars.zcat"
+  catalog=$work/catalog/stars.zcat
+fi
 camera="sim:utc=2011-12-14T11:53:39.343Z,lat=38.5222222,lon=121.3944444,height=50,"
 camera+="pressure=1013,temperature=5,humidity=0.5,frames=1000,interval=0.05,seed=5"
 
