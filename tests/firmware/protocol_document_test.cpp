@@ -28,8 +28,8 @@ std::string read_document() {
   return text.str();
 }
 
-// The lines starting with '$' inside ``` blocks.
-std::vector<std::string> example_lines(const std::string& document) {
+// The lines inside ``` blocks.
+std::vector<std::string> block_lines(const std::string& document) {
   std::vector<std::string> lines;
   std::istringstream in(document);
   std::string line;
@@ -37,28 +37,31 @@ std::vector<std::string> example_lines(const std::string& document) {
   while (std::getline(in, line)) {
     if (line.rfind("```", 0) == 0) {
       in_block = !in_block;
-    } else if (in_block && !line.empty() && line[0] == '$') {
+    } else if (in_block) {
       lines.push_back(line);
     }
   }
   return lines;
 }
 
-// The worked examples' transcript lines inside ``` blocks: "> $..." sent by the host, "< $..."
-// sent by the device.
+// The example sentences: block lines starting with '$'.
+std::vector<std::string> example_lines(const std::string& document) {
+  std::vector<std::string> lines;
+  for (const std::string& line : block_lines(document)) {
+    if (!line.empty() && line[0] == '$') lines.push_back(line);
+  }
+  return lines;
+}
+
+// The worked examples' transcripts: "> $..." sent by the host, "< $..." sent by the device.
 struct TranscriptLine {
   bool from_host = false;
   std::string text;
 };
 std::vector<TranscriptLine> transcript_lines(const std::string& document) {
   std::vector<TranscriptLine> lines;
-  std::istringstream in(document);
-  std::string line;
-  bool in_block = false;
-  while (std::getline(in, line)) {
-    if (line.rfind("```", 0) == 0) {
-      in_block = !in_block;
-    } else if (in_block && (line.rfind("> $", 0) == 0 || line.rfind("< $", 0) == 0)) {
+  for (const std::string& line : block_lines(document)) {
+    if (line.rfind("> $", 0) == 0 || line.rfind("< $", 0) == 0) {
       lines.push_back({line[0] == '>', line.substr(2)});
     }
   }

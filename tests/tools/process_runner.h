@@ -52,6 +52,15 @@ class TestFolder {
   std::filesystem::path path_;
 };
 
+// In a forked child: becomes the program of argv[0] (exit 127 if it cannot).
+[[noreturn]] inline void exec_program(std::vector<std::string> argv) {
+  std::vector<char*> pointers;
+  for (std::string& a : argv) pointers.push_back(a.data());
+  pointers.push_back(nullptr);
+  ::execv(pointers[0], pointers.data());
+  ::_exit(127);
+}
+
 // A started process; its output goes to <base>.out and <base>.err.
 struct Process {
   pid_t pid = -1;
@@ -71,12 +80,7 @@ inline Process spawn(const std::vector<std::string>& argv, const std::string& ba
     ::dup2(out, STDOUT_FILENO);
     ::dup2(err, STDERR_FILENO);
     ::setpgid(0, 0);
-    std::vector<std::string> args = argv;
-    std::vector<char*> pointers;
-    for (std::string& a : args) pointers.push_back(a.data());
-    pointers.push_back(nullptr);
-    ::execv(pointers[0], pointers.data());
-    ::_exit(127);
+    exec_program(argv);
   }
   return p;
 }
@@ -120,12 +124,7 @@ inline ProcessResult run_on_terminal(const std::vector<std::string>& argv,
   const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
   if (pid < 0) return result;
   if (pid == 0) {
-    std::vector<std::string> args = argv;
-    std::vector<char*> pointers;
-    for (std::string& a : args) pointers.push_back(a.data());
-    pointers.push_back(nullptr);
-    ::execv(pointers[0], pointers.data());
-    ::_exit(127);
+    exec_program(argv);
   }
   const auto deadline = std::chrono::steady_clock::now() + limit;
   char buffer[4096];
