@@ -48,8 +48,8 @@ class ConsoleOnPty : public ::testing::Test {
                     folder_ / "daemon");
     // zenithd flushes its line when it opens it: ask until it answers.
     bool answered = false;
-    for (int attempt = 0; attempt < 30 && !answered; ++attempt) {
-      answered = console({"--timeout", "1", "cal", "status"}).exit_code == 0;
+    for (int attempt = 0; attempt < 60 && !answered; ++attempt) {
+      answered = console({"cal", "status"}, "1").exit_code == 0;
     }
     ASSERT_TRUE(answered) << read_text(folder_ / "daemon.err");
   }
@@ -62,8 +62,10 @@ class ConsoleOnPty : public ::testing::Test {
     if (pair_.pid > 0) stop(pair_);
   }
 
-  ProcessResult console(const std::vector<std::string>& args) {
-    std::vector<std::string> argv = {ZENITH_CLI, "console", "--serial", folder_ / "host"};
+  // A console command; the answer may wait a frame, which takes longer in sanitizer builds.
+  ProcessResult console(const std::vector<std::string>& args, const std::string& timeout_s = "20") {
+    std::vector<std::string> argv = {ZENITH_CLI,       "console",   "--serial",
+                                     folder_ / "host", "--timeout", timeout_s};
     argv.insert(argv.end(), args.begin(), args.end());
     return run(argv, folder_ / ("console" + std::to_string(++runs_)));
   }
@@ -153,8 +155,8 @@ TEST_F(ConsoleOnPty, DrivesAFullFactoryCalibration) {
 // --quiet and output that is not a terminal (the other tests) get no progress.
 TEST_F(ConsoleOnPty, OnATerminalProgressAndAttitudeAreLiveLines) {
   set_site_and_weather();
-  const std::vector<std::string> console_argv = {ZENITH_CLI, "console", "--serial",
-                                                 folder_ / "host"};
+  const std::vector<std::string> console_argv = {ZENITH_CLI,       "console",   "--serial",
+                                                 folder_ / "host", "--timeout", "20"};
   auto with = [&](std::vector<std::string> args) {
     std::vector<std::string> argv = console_argv;
     argv.insert(argv.end(), args.begin(), args.end());
@@ -212,9 +214,9 @@ TEST_F(ConsoleOnPty, RefusedCommandsShowTheNakTextAndExit4) {
     EXPECT_TRUE(contains(r.err, c.nak)) << r.err;
     EXPECT_TRUE(contains(r.err, c.advice)) << r.err;
   }
-  // Wrong codes: refused, each followed by a lockout of 1, 2, 4 s (the first two waited out);
-  // within the last one even the right code is refused (rate limit).
-  for (int attempt = 0; attempt < 3; ++attempt) {
+  // Wrong codes: refused, each followed by a lockout of 1, 2, 4, 8 s (the first three waited
+  // out); within the last one even the right code is refused (rate limit).
+  for (int attempt = 0; attempt < 4; ++attempt) {
     if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(1100 << (attempt - 1)));
     const ProcessResult wrong = console({"cal", "factory", "--code", "wrong-code"});
     EXPECT_EQ(wrong.exit_code, 4);
@@ -232,11 +234,11 @@ TEST_F(ConsoleOnPty, InterruptedCalibrationIsAbortedAndStoresNothing) {
   set_site_and_weather();
   // Far more frames than will come before the interrupt.
   const Process running =
-      spawn({ZENITH_CLI, "console", "--serial", folder_ / "host", "cal", "factory", "--code", kCode,
-             "--frames", "200", "--spacing", "3600"},
+      spawn({ZENITH_CLI, "console", "--serial", folder_ / "host", "--timeout", "20", "cal",
+             "factory", "--code", kCode, "--frames", "200", "--spacing", "3600"},
             folder_ / "running");
   bool acknowledged = false;
-  for (int i = 0; i < 500 && !acknowledged; ++i) {
+  for (int i = 0; i < 1500 && !acknowledged; ++i) {
     acknowledged = contains(read_text(folder_ / "running.out"), "ACK CAL.FACTORY");
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
