@@ -1,5 +1,5 @@
 // Every error a user can hit in the `zenith` CLI (catalog build|info|cone, simulate, calibrate,
-// attitude; the console's are in console_pty_test.cpp): missing and unreadable files, wrong
+// attitude, report; the console's are in console_pty_test.cpp): missing and unreadable files, wrong
 // formats, bad option values, no time or site, too few or unidentifiable stars, an invalid
 // calibration, unwritable outputs. Each case checks the exit status of the contract (2 usage,
 // 3 unreadable input or output, 4 no valid solution) and a key phrase of the message: what was
@@ -42,6 +42,10 @@ class CliErrors : public ::testing::Test {
     const ProcessResult cal =
         run({ZENITH_CLI, "calibrate", path("ok.fits"), "-o", path("ok.zcal")}, path("calibrate"));
     ASSERT_EQ(cal.exit_code, 0) << cal.err;
+    // Its JSON result (stdout, in result.out) for the report cases.
+    const ProcessResult json =
+        run({ZENITH_CLI, "calibrate", path("ok.fits"), "--json"}, path("result"));
+    ASSERT_EQ(json.exit_code, 0) << json.err;
     write("text.fits", "SIMPLE? no: this is a text file, not a frame\n");
     write("corrupt.zcal", std::string(200, 'x'));
     write("text.zcat",
@@ -233,6 +237,29 @@ TEST_F(CliErrors, Attitude) {
       {{"attitude"}, 2, {"frames is required"}},
   });
   std::printf("attitude: %zu error paths\n", n);
+}
+
+TEST_F(CliErrors, Report) {
+  const std::string result = path("result.out");
+  const std::string html = path("report.html");
+  const std::size_t n = check({
+      {{"report", path("missing.json"), "-o", html},
+       3,
+       {"cannot open", "give the file `zenith calibrate --json` wrote"}},
+      {{"report", path("bad.json"), "-o", html},
+       3,
+       {"not a JSON document", "give the output of `zenith calibrate --json`"}},
+      {{"report", path("text.zcat"), "-o", html}, 3, {"not a JSON document"}},
+      {{"report", result, "-o", "/proc/zenith.html"}, 3, {"cannot write the report"}},
+      {{"report", result, "-o", html, "--previous", path("missing.zcal")},
+       3,
+       {"cannot open the previous calibration (--previous)"}},
+      {{"report", result, "-o", html, "--previous", path("text.zcat")},
+       3,
+       {"neither a calibration record"}},
+      {{"report", result}, 2, {"--output is required"}},
+  });
+  std::printf("report: %zu error paths\n", n);
 }
 
 TEST_F(CliErrors, CommandLine) {
