@@ -39,10 +39,12 @@ class ConsoleOnPty : public ::testing::Test {
     pair_ = spawn({ZENITH_CLI, "pty-pair", folder_ / "device", folder_ / "host"}, folder_ / "pair");
     ASSERT_TRUE(wait_for_path(folder_ / "device") && wait_for_path(folder_ / "host"))
         << read_text(folder_ / "pair.err");
-    const ProcessResult code = run({ZENITHD_PATH, "--flash", "file:" + folder_ / "zenith.flash",
-                                    "--set-maintenance-code", kCode},
-                                   folder_ / "code");
-    ASSERT_EQ(code.exit_code, 0) << code.err;
+    if (with_maintenance_code()) {
+      const ProcessResult code = run({ZENITHD_PATH, "--flash", "file:" + folder_ / "zenith.flash",
+                                      "--set-maintenance-code", kCode},
+                                     folder_ / "code");
+      ASSERT_EQ(code.exit_code, 0) << code.err;
+    }
     daemon_ = spawn({ZENITHD_PATH, "--camera", kSimCamera, "--serial", folder_ / "device",
                      "--flash", "file:" + folder_ / "zenith.flash"},
                     folder_ / "daemon");
@@ -53,6 +55,8 @@ class ConsoleOnPty : public ::testing::Test {
     }
     ASSERT_TRUE(answered) << read_text(folder_ / "daemon.err");
   }
+
+  virtual bool with_maintenance_code() const { return true; }
 
   void TearDown() override {
     if (daemon_.pid > 0) {
@@ -214,6 +218,22 @@ TEST_F(ConsoleOnPty, RefusedCommandsShowTheNakTextAndExit4) {
     EXPECT_TRUE(contains(r.err, c.nak)) << r.err;
     EXPECT_TRUE(contains(r.err, c.advice)) << r.err;
   }
+  // A calibration that cannot progress (no INS attitude): a second one is refused until it is
+  // aborted.
+  const ProcessResult started = console({"cal", "self", "--frames", "3", "--no-wait"});
+  EXPECT_EQ(started.exit_code, 0) << started.err;
+  EXPECT_TRUE(contains(started.out, "ACK CAL.SELF: self calibration started")) << started.out;
+  const ProcessResult busy = console({"cal", "self", "--frames", "3"});
+  EXPECT_EQ(busy.exit_code, 4);
+  EXPECT_TRUE(contains(busy.err, "NAK 9: calibration running")) << busy.err;
+  EXPECT_TRUE(contains(busy.err, "or stop it with `cal abort`")) << busy.err;
+  const ProcessResult progress = console({"cal", "status"});
+  EXPECT_TRUE(contains(progress.out, "self calibration: 0 of 3 frames, 0 stars so far"))
+      << progress.out;
+  const ProcessResult aborted = console({"cal", "abort"});
+  EXPECT_EQ(aborted.exit_code, 0) << aborted.err;
+  EXPECT_TRUE(contains(aborted.out, "ACK CAL.ABORT: calibration stopped")) << aborted.out;
+
   // Wrong codes: refused, each followed by a lockout of 1, 2, 4, 8 s (the first three waited
   // out); within the last one even the right code is refused (rate limit).
   for (int attempt = 0; attempt < 4; ++attempt) {
@@ -251,6 +271,19 @@ TEST_F(ConsoleOnPty, InterruptedCalibrationIsAbortedAndStoresNothing) {
   const ProcessResult get = console({"cal", "get"});
   EXPECT_EQ(get.exit_code, 4);
   EXPECT_TRUE(contains(get.err, "NAK 11")) << get.err;
+}
+
+// A device whose flash never got a maintenance code.
+class ConsoleOnPtyWithoutCode : public ConsoleOnPty {
+ protected:
+  bool with_maintenance_code() const override { return false; }
+};
+
+TEST_F(ConsoleOnPtyWithoutCode, UnlockIsRefusedWithNak8) {
+  const ProcessResult r = console({"cal", "factory", "--code", kCode});
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_TRUE(contains(r.err, "refused UNLOCK (NAK 8: no maintenance code set)")) << r.err;
+  EXPECT_TRUE(contains(r.err, "zenithd --flash SPEC --set-maintenance-code CODE")) << r.err;
 }
 
 // The console's own failures, without a daemon: exit 3 for a device that cannot be used or does
