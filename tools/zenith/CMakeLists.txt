@@ -11,6 +11,7 @@ add_executable(zenith
   console/device_link.cpp
   console/pty_pair.cpp
   simulate_command.cpp
+  verdict_advice.cpp
   main.cpp
   mapped_file.cpp
   progress_line.cpp

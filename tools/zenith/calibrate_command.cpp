@@ -18,6 +18,7 @@
 #include "tools/zenith/progress_line.h"
 #include "tools/zenith/report/calibration_comparison.h"
 #include "tools/zenith/report/calibration_report.h"
+#include "tools/zenith/verdict_advice.h"
 
 namespace zenith::tools {
 namespace {
@@ -196,9 +197,9 @@ void run_calibrate(const CalibrateArgs& args) {
     throw CommandError(
         ExitStatus::kNoSolution,
         "the calibration is not valid: " + result["invalid_reasons"].get<std::string>() +
-            (args.output.empty() ? "" : "; " + args.output + " was not written") +
-            " — take more frames minutes apart, lengthen the exposure, or use --model 6; "
-            "--report FILE shows the residuals");
+            (args.output.empty() ? "" : "; " + args.output + " was not written") + " — " +
+            advice_for_reasons(solution->quality.invalid_reasons) +
+            " --report FILE shows the residuals.");
   }
   if (!args.output.empty()) write_record(args.output, *solution, optics, last_frame_unix_s);
   if (!args.json) {

@@ -5,6 +5,7 @@
 
 #include "calib/calibration.h"
 #include "tools/zenith/report/html_text.h"
+#include "tools/zenith/verdict_advice.h"
 
 namespace zenith::tools::report {
 namespace {
@@ -20,32 +21,6 @@ double number(const json& j, const char* key, double otherwise = 0.0) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : otherwise;
 }
 
-// What a technician does about each reason of an invalid verdict (tools/CALIBRATION_PROCEDURE.md
-// says the same at more length).
-std::string action_for(std::uint32_t bit) {
-  switch (static_cast<calib::InvalidReason>(bit)) {
-    case calib::InvalidReason::kTooFewStars:
-      return "Take more frames (a few minutes apart, so the sky drifts through the field), "
-             "lengthen the exposure, or use --model 6.";
-    case calib::InvalidReason::kRmsTooHigh:
-      return "Check focus, that the base stayed still, the weather input, the time (UTC, DUT1) "
-             "and the site; then repeat.";
-    case calib::InvalidReason::kRotationTooLarge:
-      return "The camera is turned in its mount beyond the limit: check the fiducial alignment "
-             "and how the camera is seated, then repeat.";
-    case calib::InvalidReason::kScaleOff:
-      return "The focal length differs from the nominal optics: check --optics (SET,OPTICS) and "
-             "the focus.";
-    case calib::InvalidReason::kCornerUncertain:
-      return "The stars do not cover the field: add frames spread over more minutes, or choose "
-             "a sky region with evenly spread stars.";
-    case calib::InvalidReason::kTooManyRejected:
-      return "Many stars disagree with the fit: look for base motion, a wrong time or site, "
-             "clouds; see the red (rejected) stars in the frame plots.";
-  }
-  return "";
-}
-
 struct Check {
   const char* name;
   calib::InvalidReason reason;
@@ -58,7 +33,7 @@ std::string check_row(const Check& c, std::uint32_t failed) {
   return std::string("<tr class=\"") + (fails ? "fail" : "pass") + "\">" + tl(c.name) +
          td(c.value) + td(c.limit) +
          tl(fails ? "<b>fails</b> — " + esc(std::string(calib::to_string(c.reason))) + ". " +
-                        esc(action_for(bit))
+                        esc(advice_for(static_cast<calib::InvalidReason>(bit)))
                   : "passes") +
          "</tr>\n";
 }
