@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numbers>
 
@@ -50,10 +51,21 @@ Eigen::Matrix3d hpr_jacobian(const Eigen::Matrix3d& r_base_from_ned) {
   return jacobian;
 }
 
-}  // namespace
+double residual_angle_rad(const StarPair& s, const Eigen::Matrix3d& r_base_from_ned) {
+  const Eigen::Vector3d predicted = r_base_from_ned * s.dir_ned.normalized();
+  const Eigen::Vector3d b = s.dir_base.normalized();
+  return std::atan2(b.cross(predicted).norm(), b.dot(predicted));
+}
 
-Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPair> stars,
-                                                          bool scale_by_residuals) {
+// Rayleigh distribution: median radius = sigma * sqrt(2 ln 2).
+constexpr double kMedianRadiusPerSigma = 1.1774100225154747;
+constexpr double kOutlierSigmas = 5.0;
+constexpr std::size_t kMinStarsAfterRejection = 3;
+
+// Wahba's solution with w_i = 1 / sigma_i^2, or with equal weights (the outlier screen: one
+// star of tiny sigma could otherwise pull the fit onto itself and hide its own error).
+Result<AttitudeEstimate, AttitudeError> solve_wahba(std::span<const StarPair> stars,
+                                                    bool scale_by_residuals, bool equal_weights) {
   if (stars.size() < 2) return AttitudeError::kTooFewStars;
   Eigen::Matrix3d attitude_profile = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
@@ -62,7 +74,7 @@ Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPa
         s.sigma_rad <= 0.0) {
       return AttitudeError::kNonFiniteInput;
     }
-    const double w = 1.0 / (s.sigma_rad * s.sigma_rad);
+    const double w = equal_weights ? 1.0 : 1.0 / (s.sigma_rad * s.sigma_rad);
     const Eigen::Vector3d b = s.dir_base.normalized();
     attitude_profile += w * b * s.dir_ned.normalized().transpose();
     information += w * (Eigen::Matrix3d::Identity() - b * b.transpose());
@@ -86,9 +98,7 @@ Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPa
 
   double chi2 = 0.0, sum_angle2 = 0.0;
   for (const StarPair& s : stars) {
-    const Eigen::Vector3d predicted = out.r_base_from_ned * s.dir_ned.normalized();
-    const double angle = std::atan2(s.dir_base.normalized().cross(predicted).norm(),
-                                    s.dir_base.normalized().dot(predicted));
+    const double angle = residual_angle_rad(s, out.r_base_from_ned);
     sum_angle2 += angle * angle;
     chi2 += angle * angle / (s.sigma_rad * s.sigma_rad);
   }
@@ -101,6 +111,41 @@ Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPa
   const Eigen::Matrix3d covariance_hpr = jacobian * out.covariance_base_rad2 * jacobian.transpose();
   out.sigma_hpr_rad = covariance_hpr.diagonal().cwiseMax(0.0).cwiseSqrt();
   return out;
+}
+
+}  // namespace
+
+Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPair> stars,
+                                                          bool scale_by_residuals) {
+  return solve_wahba(stars, scale_by_residuals, false);
+}
+
+Result<AttitudeEstimate, AttitudeError> estimate_attitude_rejecting_outliers(
+    std::span<StarPair> stars, double floor_rad, std::span<double> residual_scratch) {
+  assert(residual_scratch.size() >= stars.size());
+  const auto screen = solve_wahba(stars, true, true);
+  if (!screen.ok()) return screen.error();
+  const std::size_t n = stars.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    residual_scratch[i] = residual_angle_rad(stars[i], screen->r_base_from_ned);
+  }
+  const std::span<double> sorted = residual_scratch.first(n);
+  const auto middle = sorted.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(sorted.begin(), middle, sorted.end());
+  const double robust_sigma_rad = *middle / kMedianRadiusPerSigma;
+  const double limit_rad = std::max(floor_rad, kOutlierSigmas * robust_sigma_rad);
+  // Kept stars to the front, in their order.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (residual_angle_rad(stars[i], screen->r_base_from_ned) <= limit_rad) {
+      std::swap(stars[kept++], stars[i]);
+    }
+  }
+  if (kept < kMinStarsAfterRejection) return estimate_attitude(stars);
+  auto kept_estimate = estimate_attitude(stars.first(kept));
+  if (!kept_estimate.ok()) return estimate_attitude(stars);
+  kept_estimate->rejected_stars = n - kept;
+  return kept_estimate;
 }
 
 }  // namespace zenith::firmware

@@ -35,7 +35,8 @@ struct AttitudeEstimate {
   Eigen::Vector3d sigma_hpr_rad;         // 1-sigma of heading, pitch, roll
   Eigen::Matrix3d covariance_base_rad2;  // small-rotation error covariance, base axes
   double residual_rms_rad = 0.0;         // RMS angle between dir_base and R * dir_ned
-  std::size_t stars = 0;
+  std::size_t stars = 0;                 // stars in the solution
+  std::size_t rejected_stars = 0;        // gross outliers left out (the robust estimate only)
 };
 
 // Solves for R_base_from_ned minimising sum w_i |b_i - R n_i|^2 with w_i = 1 / sigma_i^2.
@@ -44,5 +45,15 @@ struct AttitudeEstimate {
 // (chi^2 / (2 n - 3), never below 1) so that unmodelled errors widen the reported sigma.
 Result<AttitudeEstimate, AttitudeError> estimate_attitude(std::span<const StarPair> stars,
                                                           bool scale_by_residuals = true);
+
+// The same, robust against gross outliers: a blend of two stars matched to one of them, or a
+// wrong match within the identification's tolerance, would be kept by the weighted fit above
+// and, being bright, weigh heavily. An equal-weight solution screens the stars: those farther
+// from it than max(floor_rad, 5 robust sigma) are left out and the weighted attitude is solved
+// from the rest; the robust sigma is the median residual angle / 1.1774 (the median radius of
+// a 2-D Gaussian). `stars` is reordered (kept stars first); `residual_scratch` holds at least
+// stars.size() values. With fewer than three stars left, all are used.
+Result<AttitudeEstimate, AttitudeError> estimate_attitude_rejecting_outliers(
+    std::span<StarPair> stars, double floor_rad, std::span<double> residual_scratch);
 
 }  // namespace zenith::firmware

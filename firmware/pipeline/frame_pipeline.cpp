@@ -250,13 +250,20 @@ double FramePipeline::sigma_rad(float snr) const {
   return sigma_px / focal_px;
 }
 
+double FramePipeline::outlier_floor_rad() const {
+  const double focal_px =
+      0.5 * (config_.optics.focal_length_x_px() + config_.optics.focal_length_y_px());
+  return config_.attitude_outlier_floor_px / focal_px;
+}
+
 Result<AttitudeEstimate, PipelineError> FramePipeline::attitude(
     const FrameStars& stars, const calib::CalibrationParams& calibration) {
   std::size_t n = 0;
   for (const MatchedStar& s : stars.stars) {
     pairs_[n++] = {calibration.base_from_measured(s.measured_px), s.dir_ned, sigma_rad(s.snr)};
   }
-  const auto estimate = estimate_attitude({pairs_.data(), n});
+  const auto estimate = estimate_attitude_rejecting_outliers(
+      {pairs_.data(), n}, outlier_floor_rad(), residual_scratch_);
   if (!estimate.ok()) return PipelineError::kAttitude;
   return *estimate;
 }
@@ -306,7 +313,8 @@ Result<Eigen::Matrix3d, PipelineError> FramePipeline::lost_in_space_r_base_from_
                    catalog::dir_icrs(*star),
                    sigma_rad(centroids_.stars[detection_centroid_[match.detection]].snr)};
   }
-  const auto estimate = estimate_attitude({pairs_.data(), n});
+  const auto estimate = estimate_attitude_rejecting_outliers(
+      {pairs_.data(), n}, outlier_floor_rad(), residual_scratch_);
   if (!estimate.ok()) return PipelineError::kAttitude;
   return estimate->r_base_from_ned;
 }

@@ -59,6 +59,9 @@ struct PipelineConfig {
   // Centroid error model for attitude weights: sigma = psf_sigma / SNR, never below the floor.
   double psf_sigma_px = 1.0;
   double centroid_floor_px = 0.02;
+  // Stars farther than this (and than 5 robust sigma) from a first attitude are left out of the
+  // final one (a blend matched to one of its stars): well above calibrated residuals (~0.06 px).
+  double attitude_outlier_floor_px = 0.25;
 };
 
 // What is known of a frame besides its pixels.
@@ -162,12 +165,14 @@ class FramePipeline {
   bool identify_lost_in_space(std::size_t count, const FrameContext& context);
   double field_radius_rad() const;
   double sigma_rad(float snr) const;
+  double outlier_floor_rad() const;
 
   std::array<catalog::CatalogStar, catalog::kMaxCandidates> cone_{};
   std::array<catalog::CatalogCandidate, catalog::kMaxCandidates> candidates_{};
   std::array<catalog::Detection, kMaxStars> detections_{};
   std::array<std::uint16_t, kMaxStars> detection_centroid_{};  // centroid index of a detection
   std::array<StarPair, kMaxStars> pairs_{};
+  std::array<double, kMaxStars> residual_scratch_{};
   catalog::PatternDatabaseView patterns_;
   std::optional<catalog::LostInSpaceSolver> lost_in_space_;
   catalog::LostInSpaceResult lost_in_space_result_;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <span>
 #include <vector>
 
 namespace zenith::firmware {
@@ -46,6 +47,46 @@ TEST(AttitudeEstimate, RecoversATiltedBaseWithoutNoise) {
   EXPECT_NEAR(est->attitude.roll_rad, truth.roll_rad, 1e-12);
   EXPECT_LT(est->residual_rms_rad, 1e-12);
   EXPECT_TRUE(est->q_base_from_ned.toRotationMatrix().isApprox(r, 1e-12));
+}
+
+// A bright star 13" off (a blend matched to its fainter component, as found on a simulated
+// frame) pulls the weighted fit by tens of arcsec in heading; the robust estimate leaves it out
+// and agrees with the fit of the good stars alone, and leaves a clean set untouched.
+TEST(AttitudeEstimate, RobustEstimateLeavesOutABrightBlend) {
+  std::mt19937 rng(11);
+  const calib::BaseAttitude truth{157.0 * kDeg, -0.8 * kDeg, -2.4 * kDeg};
+  const Eigen::Matrix3d r = calib::r_base_from_ned(truth);
+  const double sigma = 0.5 * kArcsec;
+  std::vector<StarPair> pairs;
+  for (const auto& b : field_directions_base(30, rng)) {
+    pairs.push_back({perturb(b, sigma, rng), r.transpose() * b, 2.0 * kArcsec});
+  }
+  std::vector<StarPair> clean = pairs;
+  // The blend: near the field's edge, 13" off, weighted as a bright star (0.1" sigma).
+  const Eigen::Vector3d edge = Eigen::Vector3d(1.1 * kDeg, 0.8 * kDeg, -1.0).normalized();
+  const Eigen::Vector3d off = perturb(edge, 0.0, rng) + 13.0 * kArcsec * edge.unitOrthogonal();
+  pairs.push_back({off.normalized(), r.transpose() * edge, 0.1 * kArcsec});
+
+  const auto plain = estimate_attitude(pairs);
+  ASSERT_TRUE(plain.ok());
+  std::vector<double> scratch(pairs.size());
+  const auto robust =
+      estimate_attitude_rejecting_outliers(pairs, 2.7 * kArcsec, std::span<double>(scratch));
+  ASSERT_TRUE(robust.ok());
+  EXPECT_EQ(robust->rejected_stars, 1u);
+  EXPECT_EQ(robust->stars, 30u);
+  const auto reference = estimate_attitude(clean);
+  ASSERT_TRUE(reference.ok());
+  EXPECT_GT(std::abs(plain->attitude.heading_rad - truth.heading_rad), 10.0 * kArcsec);
+  EXPECT_NEAR(robust->attitude.heading_rad, reference->attitude.heading_rad, 1e-9);
+  EXPECT_NEAR(robust->attitude.pitch_rad, reference->attitude.pitch_rad, 1e-9);
+
+  std::vector<double> clean_scratch(clean.size());
+  const auto untouched =
+      estimate_attitude_rejecting_outliers(clean, 2.7 * kArcsec, std::span<double>(clean_scratch));
+  ASSERT_TRUE(untouched.ok());
+  EXPECT_EQ(untouched->rejected_stars, 0u);
+  EXPECT_NEAR(untouched->attitude.heading_rad, reference->attitude.heading_rad, 1e-12);
 }
 
 // The reported sigmas must match the scatter of the estimates over many noisy trials: the
