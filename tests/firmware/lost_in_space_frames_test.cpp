@@ -109,8 +109,8 @@ TEST_F(LostInSpaceFrames, TruthAgreesWithThePriorIdentifier) {
     EXPECT_LT(boresight_arcsec, 5.0) << "frame " << f;
     // The whole rotation includes the roll about the boresight, which the identifier's own
     // fit (no distortion, no principal point; the truth has up to 0.5 px and 3 px of them)
-    // gets only to tens of arcsec: up to 32" seen on these 20 frames (aarch64; 0.5 px at the
-    // field's 480 px half-diagonal alone is 11"). The harness check is the boresight above.
+    // gets only to tens of arcsec: up to 32" seen on these 20 frames (aarch64). The harness
+    // check is the boresight above.
     EXPECT_LT(error_arcsec, 60.0) << "frame " << f;
   }
 }
