@@ -48,6 +48,22 @@ struct FrameFileInfo {
   const char* error_detail = "";  // static text describing the last failure
 };
 
+// The frame a reader described: `info`'s geometry, format and times over the filled part of
+// `pixels` (sequence and monotonic time are the caller's).
+inline FrameView frame_view(const FrameFileInfo& info, std::span<const std::byte> pixels) {
+  FrameView frame;
+  frame.width_px = info.width_px;
+  frame.height_px = info.height_px;
+  frame.format = info.format;
+  frame.significant_bits = info.significant_bits;
+  frame.stride_bytes = info.stride_bytes;
+  frame.data = pixels.first(info.data_bytes);
+  frame.has_utc = info.has_utc;
+  frame.utc_mid_unix_ns = info.utc_mid_unix_ns;
+  frame.exposure_us = info.exposure_us;
+  return frame;
+}
+
 // Reads a binary PGM (P5, maxval 1..65535; 16-bit samples big-endian in the file) into
 // `pixels` as kMono8 or native-order kMono16, rows packed. Returns kNotFound/kPermission/kIo
 // for the file, kCorrupt for a bad header or truncated data, kUnsupported when the frame

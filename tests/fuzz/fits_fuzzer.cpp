@@ -56,7 +56,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         (std::fabs(info.site.latitude_deg) <= 90.0 && std::fabs(info.site.longitude_deg) <= 360.0));
   check(!info.has_utc || info.utc_mid_iso[0] != '\0');
 
-  const hal::FrameView frame = fuzz::view_of(info, g_pixels);
+  const hal::FrameView frame = hal::frame_view(info, g_pixels);
   check(hal::write_fits(output_path(), frame, info.has_site ? &info.site : nullptr) ==
         hal::HalError::kNone);
   hal::FrameFileInfo again;

@@ -52,19 +52,4 @@ class InputFile {
   std::string path_;
 };
 
-// The frame `info` describes, its samples in `pixels`.
-inline hal::FrameView view_of(const hal::FrameFileInfo& info, std::span<const std::byte> pixels) {
-  hal::FrameView frame;
-  frame.width_px = info.width_px;
-  frame.height_px = info.height_px;
-  frame.format = info.format;
-  frame.significant_bits = info.significant_bits;
-  frame.stride_bytes = info.stride_bytes;
-  frame.data = pixels.first(info.data_bytes);
-  frame.has_utc = info.has_utc;
-  frame.utc_mid_unix_ns = info.utc_mid_unix_ns;
-  frame.exposure_us = info.exposure_us;
-  return frame;
-}
-
 }  // namespace zenith::fuzz

@@ -41,7 +41,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check(value <= info.maxval);
   }
 
-  check(hal::write_pgm(output.path(), fuzz::view_of(info, g_pixels), info.maxval) ==
+  check(hal::write_pgm(output.path(), hal::frame_view(info, g_pixels), info.maxval) ==
         hal::HalError::kNone);
   hal::FrameFileInfo again;
   check(hal::read_pgm(output.path(), g_again, again) == hal::HalError::kNone);

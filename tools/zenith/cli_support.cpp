@@ -73,19 +73,7 @@ calib::Optics load_optics(const std::string& path) {
   return optics;
 }
 
-hal::FrameView LoadedFrame::view() const {
-  hal::FrameView v;
-  v.width_px = info.width_px;
-  v.height_px = info.height_px;
-  v.format = info.format;
-  v.significant_bits = info.significant_bits;
-  v.stride_bytes = info.stride_bytes;
-  v.data = std::span<const std::byte>(pixels.data(), info.data_bytes);
-  v.has_utc = info.has_utc;
-  v.utc_mid_unix_ns = info.utc_mid_unix_ns;
-  v.exposure_us = info.exposure_us;
-  return v;
-}
+hal::FrameView LoadedFrame::view() const { return hal::frame_view(info, pixels); }
 
 LoadedFrame load_frame(const std::string& path) {
   LoadedFrame frame;

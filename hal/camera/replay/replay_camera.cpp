@@ -230,17 +230,8 @@ HalError ReplayCamera::next_frame(FrameView& frame, int /*timeout_ms*/) {
   last_error_detail_ = info->error_detail;
   if (error != HalError::kNone) return error;
 
-  frame = FrameView{};
-  frame.width_px = info->width_px;
-  frame.height_px = info->height_px;
-  frame.format = info->format;
-  frame.significant_bits = info->significant_bits;
-  frame.stride_bytes = info->stride_bytes;
-  frame.data = std::span<const std::byte>(pixels, info->data_bytes);
+  frame = frame_view(*info, std::span<const std::byte>(pixels, info->data_bytes));
   frame.sequence = index;
-  frame.has_utc = info->has_utc;
-  frame.utc_mid_unix_ns = info->utc_mid_unix_ns;
-  frame.exposure_us = info->exposure_us;
   // The monotonic time keeps the recording's spacing when the frames carry their UTC.
   if (info->has_utc && !has_first_utc_) {
     has_first_utc_ = true;
