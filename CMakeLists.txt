@@ -39,6 +39,13 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(zenith_common INTERFACE -Wno-maybe-uninitialized -Wno-restrict -Wno-psabi)
 endif()
 target_include_directories(zenith_common INTERFACE ${PROJECT_SOURCE_DIR})
+# 32-bit Linux (armhf): 64-bit file offsets and inode numbers (readdir fails with EOVERFLOW on
+# filesystems with 64-bit inodes without them) and a 64-bit time_t (a 32-bit one overflows on
+# 2038-01-19). glibc takes _TIME_BITS=64 only together with _FILE_OFFSET_BITS=64. For every
+# target of the project, tests included; hal/linux_syscalls.cpp asserts both sizes.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SIZEOF_VOID_P EQUAL 4)
+  add_compile_definitions(_FILE_OFFSET_BITS=64 _TIME_BITS=64)
+endif()
 target_compile_definitions(zenith_common INTERFACE EIGEN_RUNTIME_NO_MALLOC)
 
 # One version string for the project (zenith_version.h, target zenith_version): the project()

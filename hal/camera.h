@@ -43,6 +43,9 @@ class Camera {
   virtual HalError set_exposure_us(std::uint32_t exposure_us) = 0;
   virtual HalError set_gain(std::uint32_t gain) = 0;
   virtual void stop() = 0;
+  // What went wrong in the last failed call beyond its HalError ("" when the backend has
+  // nothing to add), for the log: e.g. the file and the errno of a replay listing.
+  virtual const char* last_error_detail() const { return ""; }
 };
 
 }  // namespace zenith::hal

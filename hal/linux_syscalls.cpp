@@ -6,7 +6,15 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <sys/types.h>
+#include <time.h>
+
 #include <cerrno>
+
+// Every Linux target, 32-bit ones too (the root CMakeLists.txt sets _FILE_OFFSET_BITS=64 and
+// _TIME_BITS=64 there): file offsets past 2 GiB, 64-bit inode numbers and times past 2038-01-19.
+static_assert(sizeof(off_t) == 8, "off_t must be 64-bit: build with -D_FILE_OFFSET_BITS=64");
+static_assert(sizeof(time_t) == 8, "time_t must be 64-bit: build with -D_TIME_BITS=64");
 
 namespace zenith::hal::linux_sys {
 

@@ -125,7 +125,8 @@ Status<DaemonError> Daemon::start() {
   load_active_calibration();
   const hal::HalError started = camera_.start();
   if (started != hal::HalError::kNone) {
-    log_event("camera: %s", hal::to_string(started));
+    const char* detail = camera_.last_error_detail();
+    log_event("camera: %s%s%s", hal::to_string(started), detail[0] != '\0' ? ": " : "", detail);
     return DaemonError::kCamera;
   }
   return Status<DaemonError>::success();
@@ -151,7 +152,9 @@ StepOutcome Daemon::step() {
     const hal::HalError restarted = camera_.start();
     if (restarted != hal::HalError::kNone) {
       ++consecutive_failed_restarts_;
-      log_event("camera restart failed: %s", hal::to_string(restarted));
+      const char* detail = camera_.last_error_detail();
+      log_event("camera restart failed: %s%s%s", hal::to_string(restarted),
+                detail[0] != '\0' ? ": " : "", detail);
       return consecutive_failed_restarts_ >= config_.max_failed_restarts ? StepOutcome::kCameraLost
                                                                          : StepOutcome::kContinue;
     }

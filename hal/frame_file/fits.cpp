@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string_view>
@@ -109,7 +110,11 @@ HalError read_metadata(fitsfile* fits, FrameFileInfo& info) {
       return frame_file_fail(info, HalError::kCorrupt, "bad TIMESYS");
     case KeyResult::kPresent:
       if (std::string_view(text) != "UTC") {
-        return frame_file_fail(info, HalError::kUnsupported, "TIMESYS is not UTC");
+        std::snprintf(info.error_detail, sizeof info.error_detail,
+                      "TIMESYS is '%s'; this build takes DATE-OBS/DATE-AVG in UTC (TIMESYS 'UTC' "
+                      "or none)",
+                      text);
+        return HalError::kUnsupported;
       }
       break;
     case KeyResult::kAbsent:
@@ -202,15 +207,20 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
   fits_get_img_param(fits.get(), 2, &bitpix, &naxis, naxes, &status);
   fits_get_img_equivtype(fits.get(), &equivalent_bitpix, &status);
   if (status != 0) return frame_file_fail(info, HalError::kCorrupt, "bad FITS primary header");
-  if (naxis != 2) return frame_file_fail(info, HalError::kUnsupported, "FITS NAXIS is not 2");
+  if (naxis != 2) {
+    std::snprintf(info.error_detail, sizeof info.error_detail,
+                  "FITS NAXIS is %d; this build takes 2-D images, %s", naxis, kFrameFormatsTaken);
+    return HalError::kUnsupported;
+  }
   const bool is_8bit = bitpix == BYTE_IMG && equivalent_bitpix == BYTE_IMG;
   // Signed 16-bit samples are accepted as long as none is negative.
   const bool is_16bit =
       bitpix == SHORT_IMG && (equivalent_bitpix == USHORT_IMG || equivalent_bitpix == SHORT_IMG);
   if (!is_8bit && !is_16bit) {
-    return frame_file_fail(
-        info, HalError::kUnsupported,
-        "FITS BITPIX must be 8, or 16 (BZERO 32768 for unsigned), with BSCALE 1");
+    std::snprintf(info.error_detail, sizeof info.error_detail,
+                  "FITS BITPIX is %d (%d after BZERO/BSCALE); this build takes %s, BSCALE 1",
+                  bitpix, equivalent_bitpix, kFrameFormatsTaken);
+    return HalError::kUnsupported;
   }
   if (naxes[0] <= 0 || naxes[1] <= 0) {
     return frame_file_fail(info, HalError::kCorrupt, "FITS NAXIS1 or NAXIS2 not positive");
@@ -219,7 +229,8 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
   const auto width_px = static_cast<std::size_t>(naxes[0]);
   const auto height_px = static_cast<std::size_t>(naxes[1]);
   if (width_px > pixels.size() / sample_bytes / height_px) {
-    return frame_file_fail(info, HalError::kUnsupported, "FITS frame larger than the frame buffer");
+    return frame_file_fail_too_large(info, "FITS", width_px, height_px, is_8bit ? 8 : 16,
+                                     pixels.size());
   }
   const std::size_t sample_count = width_px * height_px;
 

@@ -23,6 +23,12 @@ inline constexpr std::size_t kFrameFileCapacityBytes =
 
 // "2011-12-14T11:53:39.343000Z" plus the terminating NUL.
 inline constexpr std::size_t kIsoUtcCapacity = 32;
+// Longest description of a failed read, with its terminating NUL.
+inline constexpr std::size_t kFrameErrorDetailCapacity = 256;
+// What the readers take, named by their size and format refusals.
+inline constexpr const char* kFrameFormatsTaken =
+    "8- or 16-bit mono (FITS BITPIX 8, or 16 with BZERO 32768 for unsigned, NAXIS 2; binary PGM "
+    "P5 with maxval 1..65535)";
 
 struct FrameSite {
   double latitude_deg = 0.0;   // geodetic, north positive
@@ -45,7 +51,9 @@ struct FrameFileInfo {
   std::uint32_t exposure_us = 0;
   bool has_site = false;  // FITS with SITELAT and SITELONG (SITEELEV optional, else 0)
   FrameSite site;
-  const char* error_detail = "";  // static text describing the last failure
+  // What was wrong with the last failed read ("" after a success): for a size or format
+  // refusal, what the frame was and what this build takes.
+  char error_detail[kFrameErrorDetailCapacity] = {};
 };
 
 // The frame a reader described: `info`'s geometry, format and times over the filled part of

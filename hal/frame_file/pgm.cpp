@@ -102,7 +102,8 @@ HalError read_pgm(const char* path, std::span<std::byte> pixels, FrameFileInfo& 
   }
   PgmHeaderParser parser(std::span<const char>(header.data(), header_bytes));
   if (!parser.read_magic())
-    return frame_file_fail(info, HalError::kCorrupt, "not a binary PGM (no P5)");
+    return frame_file_fail(info, HalError::kCorrupt,
+                           "not a binary PGM (no P5; an ASCII P2 PGM must be converted to P5)");
   std::uint32_t width_px = 0;
   std::uint32_t height_px = 0;
   std::uint32_t maxval = 0;
@@ -122,7 +123,8 @@ HalError read_pgm(const char* path, std::span<std::byte> pixels, FrameFileInfo& 
   const std::size_t row_bytes = std::size_t{width_px} * sample_bytes;
   const std::size_t raster_bytes = row_bytes * height_px;
   if (raster_bytes > pixels.size()) {
-    return frame_file_fail(info, HalError::kUnsupported, "PGM frame larger than the frame buffer");
+    return frame_file_fail_too_large(info, "PGM", width_px, height_px, bits_for(maxval),
+                                     pixels.size());
   }
   if (file_bytes < raster_offset || file_bytes - raster_offset < raster_bytes) {
     return frame_file_fail(info, HalError::kCorrupt, "PGM pixel data truncated");

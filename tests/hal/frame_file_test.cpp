@@ -38,6 +38,8 @@ FrameView view_of(const std::vector<std::byte>& data, std::uint32_t width, std::
   return frame;
 }
 
+bool has(const char* text, const char* phrase) { return std::strstr(text, phrase) != nullptr; }
+
 void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
 }
@@ -232,10 +234,16 @@ TEST_F(FrameFileTest, FitsErrors) {
   std::vector<std::int32_t> words(16, 5);
   ASSERT_EQ(FitsMaker(file, LONG_IMG, {4, 4}).pixels(TINT, words.data(), 16).close(), 0);
   EXPECT_EQ(read_fits(file.c_str(), buffer_, info_), HalError::kUnsupported);
+  EXPECT_TRUE(has(info_.error_detail,
+                  "FITS BITPIX is 32 (32 after BZERO/BSCALE); this build "
+                  "takes 8- or 16-bit mono"))
+      << info_.error_detail;
 
   std::vector<std::uint8_t> bytes(4 * 4 * 2, 1);
   ASSERT_EQ(FitsMaker(file, BYTE_IMG, {4, 4, 2}).pixels(TBYTE, bytes.data(), 32).close(), 0);
   EXPECT_EQ(read_fits(file.c_str(), buffer_, info_), HalError::kUnsupported);
+  EXPECT_TRUE(has(info_.error_detail, "FITS NAXIS is 3; this build takes 2-D images"))
+      << info_.error_detail;
 
   std::vector<std::int16_t> negative(16, -3);
   ASSERT_EQ(FitsMaker(file, SHORT_IMG, {4, 4}).pixels(TSHORT, negative.data(), 16).close(), 0);
@@ -248,6 +256,8 @@ TEST_F(FrameFileTest, FitsErrors) {
                 .close(),
             0);
   EXPECT_EQ(read_fits(file.c_str(), buffer_, info_), HalError::kUnsupported);
+  EXPECT_TRUE(has(info_.error_detail, "TIMESYS is 'TT'; this build takes DATE-OBS/DATE-AVG in UTC"))
+      << info_.error_detail;
 
   ASSERT_EQ(FitsMaker(file, BYTE_IMG, {4, 4})
                 .key("DATE-OBS", "14/12/11")
@@ -263,8 +273,19 @@ TEST_F(FrameFileTest, FitsErrors) {
             0);
   EXPECT_EQ(read_fits(file.c_str(), buffer_, info_), HalError::kCorrupt);
 
-  ASSERT_EQ(FitsMaker(file, BYTE_IMG, {1000, 1000}).close(), 0);
+  ASSERT_EQ(FitsMaker(file, SHORT_IMG, {1392, 1040}).close(), 0);
   EXPECT_EQ(read_fits(file.c_str(), buffer_, info_), HalError::kUnsupported);
+  EXPECT_TRUE(has(info_.error_detail,
+                  "FITS frame is 1392 x 1040 at 16 bits; this build takes at most 768 x 576 (a "
+                  "frame buffer of 884736 bytes), 8- or 16-bit mono"))
+      << info_.error_detail;
+  // The same refusal for a PGM, with the bits its maxval needs.
+  write_bytes(path("big.pgm"), "P5\n1000 1000\n4095\n");
+  EXPECT_EQ(read_pgm(path("big.pgm").c_str(), buffer_, info_), HalError::kUnsupported);
+  EXPECT_TRUE(has(info_.error_detail,
+                  "PGM frame is 1000 x 1000 at 12 bits; this build takes at "
+                  "most 768 x 576"))
+      << info_.error_detail;
 
   // A 16-bit frame cut in the middle of its data.
   std::vector<std::uint16_t> samples(200 * 100, 7);

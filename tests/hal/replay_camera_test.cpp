@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -111,6 +114,75 @@ TEST(ReplayCamera, StartErrors) {
   FrameView frame;
   ReplayCamera not_started(dir.path());
   EXPECT_EQ(not_started.next_frame(frame, 0), HalError::kInvalidArgument);
+}
+
+// The file system's answers that fail, through the seam: a directory whose second entry
+// readdir cannot give (EOVERFLOW: 64-bit inode numbers in a 32-bit off_t build) and a
+// frame file whose status cannot be read (EIO), each over the real directory.
+struct FailingFileSystem {
+  static inline int fail_readdir_after = -1;  // entries given before readdir fails
+  static inline int entries_given = 0;
+  static inline std::string failing_stat_path;
+
+  static int next_entry(void* directory, const char*& name) {
+    if (fail_readdir_after >= 0 && entries_given++ >= fail_readdir_after) return EOVERFLOW;
+    return system_replay_file_system().next_entry(directory, name);
+  }
+  static int path_status(const char* path, ReplayPathKind& kind, std::uint64_t& size_bytes) {
+    if (path == failing_stat_path) return EIO;
+    return system_replay_file_system().path_status(path, kind, size_bytes);
+  }
+  static ReplayFileSystem seam() {
+    ReplayFileSystem file_system = system_replay_file_system();
+    file_system.next_entry = next_entry;
+    file_system.path_status = path_status;
+    return file_system;
+  }
+};
+
+TEST(ReplayCamera, DirectoryErrorsAreReportedWithTheirErrnoNeverAsNoFiles) {
+  TempDir dir;
+  for (const char* name : {"/a.pgm", "/b.pgm", "/c.pgm"}) {
+    write_frame(dir.path() + name, 1, false, 0);
+  }
+  const ReplayFileSystem seam = FailingFileSystem::seam();
+
+  FailingFileSystem::fail_readdir_after = 1;
+  FailingFileSystem::entries_given = 0;
+  ReplayCamera listing(dir.path(), ReplayMode::kAuto, seam);
+  EXPECT_EQ(listing.start(), HalError::kIo);
+  const std::string listing_detail = listing.last_error_detail();
+  EXPECT_NE(listing_detail.find("readdir " + dir.path()), std::string::npos) << listing_detail;
+  EXPECT_NE(listing_detail.find(std::strerror(EOVERFLOW)), std::string::npos) << listing_detail;
+  EXPECT_NE(listing_detail.find("(EOVERFLOW)"), std::string::npos) << listing_detail;
+  EXPECT_EQ(listing_detail.find("no "), std::string::npos) << listing_detail;
+
+  FailingFileSystem::fail_readdir_after = -1;
+  FailingFileSystem::failing_stat_path = dir.path() + "/b.pgm";
+  ReplayCamera status(dir.path(), ReplayMode::kAuto, seam);
+  EXPECT_EQ(status.start(), HalError::kIo);
+  EXPECT_STREQ(status.last_error_detail(),
+               ("stat " + dir.path() + "/b.pgm: " + std::strerror(EIO) + " (EIO)").c_str());
+  FailingFileSystem::failing_stat_path.clear();
+  ReplayCamera healthy(dir.path(), ReplayMode::kAuto, seam);
+  ASSERT_EQ(healthy.start(), HalError::kNone) << healthy.last_error_detail();
+  EXPECT_EQ(healthy.frame_count(), 3u);
+
+  // The real file system: a path through a regular file, and a symbolic link loop.
+  const std::string through_file = dir.path() + "/a.pgm/frames";
+  ReplayCamera not_directory(through_file);
+  EXPECT_EQ(not_directory.start(), HalError::kIo);
+  EXPECT_NE(std::string(not_directory.last_error_detail()).find("(ENOTDIR)"), std::string::npos)
+      << not_directory.last_error_detail();
+  const std::string loop = dir.path() + "/loop";
+  ASSERT_EQ(::symlink(loop.c_str(), loop.c_str()), 0);
+  ReplayCamera looping(loop + "," + dir.path() + "/a.pgm");
+  EXPECT_EQ(looping.start(), HalError::kIo);
+  EXPECT_STREQ(looping.last_error_detail(),
+               ("stat " + loop + ": " + std::strerror(ELOOP) + " (ELOOP)").c_str());
+  // The daemon logs a camera's detail through the Camera interface.
+  const Camera& camera = looping;
+  EXPECT_STREQ(camera.last_error_detail(), looping.last_error_detail());
 }
 
 TEST(ReplayCamera, StreamedPgmReplayAllocatesNothingPerFrame) {

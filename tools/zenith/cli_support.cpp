@@ -82,10 +82,15 @@ LoadedFrame load_frame(const std::string& path) {
   const hal::HalError error = hal::read_frame_file(path.c_str(), frame.pixels, frame.info);
   if (error != hal::HalError::kNone) {
     std::string detail = frame.info.error_detail;
-    throw CommandError(ExitStatus::kUnreadableInput,
-                       path + ": " + hal::to_string(error) + (detail.empty() ? "" : ": " + detail) +
-                           " — give FITS frames (zenith simulate, or the camera's recordings) "
-                           "or binary PGM (P5) frames");
+    // A size or format refusal names the limit itself; the action is to convert the frame.
+    const std::string action =
+        error == hal::HalError::kUnsupported
+            ? " — convert the frame to what the device takes"
+            : " — give FITS frames (zenith simulate, or the camera's recordings) or binary PGM "
+              "(P5) frames";
+    throw CommandError(
+        ExitStatus::kUnreadableInput,
+        path + ": " + hal::to_string(error) + (detail.empty() ? "" : ": " + detail) + action);
   }
   return frame;
 }

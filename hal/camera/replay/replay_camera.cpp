@@ -6,8 +6,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <new>
+
+#include "hal/clock.h"
 
 namespace zenith::hal {
 namespace {
@@ -25,40 +28,77 @@ bool has_frame_extension(std::string_view name) {
   return false;
 }
 
-bool is_directory(const char* path) {
-  struct stat path_stat {};
-  return ::stat(path, &path_stat) == 0 && S_ISDIR(path_stat.st_mode);
+int system_open_directory(const char* path, void*& directory) {
+  directory = ::opendir(path);
+  return directory == nullptr ? errno : 0;
 }
 
-bool is_regular_file(const char* path) {
+int system_next_entry(void* directory, const char*& name) {
+  // readdir returns nullptr both at the end and on an error; only errno tells them apart.
+  errno = 0;
+  const dirent* entry = ::readdir(static_cast<DIR*>(directory));
+  name = entry == nullptr ? nullptr : entry->d_name;
+  return entry == nullptr ? errno : 0;
+}
+
+void system_close_directory(void* directory) { ::closedir(static_cast<DIR*>(directory)); }
+
+int system_path_status(const char* path, ReplayPathKind& kind, std::uint64_t& size_bytes) {
   struct stat path_stat {};
-  return ::stat(path, &path_stat) == 0 && S_ISREG(path_stat.st_mode);
+  kind = ReplayPathKind::kMissing;
+  size_bytes = 0;
+  if (::stat(path, &path_stat) != 0) return errno == ENOENT ? 0 : errno;
+  kind = S_ISDIR(path_stat.st_mode)   ? ReplayPathKind::kDirectory
+         : S_ISREG(path_stat.st_mode) ? ReplayPathKind::kRegularFile
+                                      : ReplayPathKind::kOther;
+  size_bytes = static_cast<std::uint64_t>(path_stat.st_size);
+  return 0;
 }
 
 std::int64_t monotonic_now_ns() {
   timespec now{};
   ::clock_gettime(CLOCK_MONOTONIC, &now);
-  return std::int64_t{now.tv_sec} * 1'000'000'000 + now.tv_nsec;
+  return timespec_ns(now);
 }
 
-// Owns a DIR* for one listing pass.
+// Owns a directory of the file system for one listing pass.
 class DirectoryHandle {
  public:
-  explicit DirectoryHandle(const char* path) : dir_(::opendir(path)) {}
+  DirectoryHandle(const ReplayFileSystem& file_system, const char* path)
+      : file_system_(file_system), open_errno_(file_system.open_directory(path, dir_)) {}
   DirectoryHandle(const DirectoryHandle&) = delete;
   DirectoryHandle& operator=(const DirectoryHandle&) = delete;
   ~DirectoryHandle() {
-    if (dir_ != nullptr) ::closedir(dir_);
+    if (open_errno_ == 0) file_system_.close_directory(dir_);
   }
-  DIR* get() const { return dir_; }
+  int open_errno() const { return open_errno_; }
+  int next(const char*& name) { return file_system_.next_entry(dir_, name); }
 
  private:
-  DIR* dir_;
+  const ReplayFileSystem& file_system_;
+  void* dir_ = nullptr;
+  int open_errno_;
 };
 
 }  // namespace
 
-ReplayCamera::ReplayCamera(std::string_view source, ReplayMode mode) : mode_(mode) {
+const ReplayFileSystem& system_replay_file_system() {
+  static constexpr ReplayFileSystem kSystem{system_open_directory, system_next_entry,
+                                            system_close_directory, system_path_status};
+  return kSystem;
+}
+
+HalError ReplayCamera::fail_with_errno(const char* call, const char* path, int errno_value) {
+  const char* name = ::strerrorname_np(errno_value);
+  std::snprintf(detail_text_.data(), detail_text_.size(), "%s %s: %s (%s)", call, path,
+                std::strerror(errno_value), name != nullptr ? name : "unknown errno");
+  last_error_detail_ = detail_text_.data();
+  return hal_error_from_errno(errno_value);
+}
+
+ReplayCamera::ReplayCamera(std::string_view source, ReplayMode mode,
+                           const ReplayFileSystem& file_system)
+    : mode_(mode), file_system_(&file_system) {
   source_valid_ = !source.empty() && source.size() <= kMaxSourceChars;
   if (source_valid_) std::memcpy(source_.data(), source.data(), source.size());
 }
@@ -86,18 +126,29 @@ HalError ReplayCamera::add_path(std::string_view directory, std::string_view nam
   return HalError::kNone;
 }
 
+template <typename Visit>
+HalError ReplayCamera::for_each_frame_name(const char* directory, Visit visit) {
+  DirectoryHandle dir(*file_system_, directory);
+  if (dir.open_errno() != 0) return fail_with_errno("opendir", directory, dir.open_errno());
+  const char* name = nullptr;
+  int error = 0;
+  while ((error = dir.next(name)) == 0 && name != nullptr) {
+    if (has_frame_extension(name) && !visit(name)) break;
+  }
+  return error != 0 ? fail_with_errno("readdir", directory, error) : HalError::kNone;
+}
+
 HalError ReplayCamera::list_directory(const char* directory) {
   const std::string_view directory_view(directory);
   std::size_t count = 0;
   std::size_t bytes = 0;
-  {
-    DirectoryHandle dir(directory);
-    if (dir.get() == nullptr) return hal_error_from_errno(errno);
-    while (const dirent* entry = ::readdir(dir.get())) {
-      if (!has_frame_extension(entry->d_name)) continue;
-      ++count;
-      bytes += directory_view.size() + 1 + std::strlen(entry->d_name) + 1;
-    }
+  const auto count_name = [&](const char* name) {
+    ++count;
+    bytes += directory_view.size() + 1 + std::strlen(name) + 1;
+    return true;
+  };
+  if (const HalError error = for_each_frame_name(directory, count_name); error != HalError::kNone) {
+    return error;
   }
   if (count == 0) {
     last_error_detail_ = "no .fits/.fit/.fts/.pgm files in the replay directory";
@@ -109,24 +160,30 @@ HalError ReplayCamera::list_directory(const char* directory) {
   if (!names_ || !name_offsets_) return HalError::kNoMemory;
   names_capacity_ = bytes;
   frame_capacity_ = count;
-  {
-    // A file created between the two passes is left out (the capacity is already fixed).
-    DirectoryHandle dir(directory);
-    if (dir.get() == nullptr) return hal_error_from_errno(errno);
-    while (const dirent* entry = ::readdir(dir.get())) {
-      if (!has_frame_extension(entry->d_name)) continue;
-      if (add_path(directory_view, entry->d_name) != HalError::kNone) break;
-    }
+  // A file created between the two passes is left out (the capacity is already fixed).
+  if (const HalError error = for_each_frame_name(
+          directory,
+          [&](const char* name) { return add_path(directory_view, name) == HalError::kNone; });
+      error != HalError::kNone) {
+    return error;
   }
   const char* names = names_.get();
   std::sort(
       name_offsets_.get(), name_offsets_.get() + frame_count_,
       [names](std::size_t a, std::size_t b) { return std::strcmp(names + a, names + b) < 0; });
-  // Entries that are directories or vanished are dropped, keeping the order.
-  const std::size_t* kept_end =
-      std::remove_if(name_offsets_.get(), name_offsets_.get() + frame_count_,
-                     [names](std::size_t offset) { return !is_regular_file(names + offset); });
-  frame_count_ = static_cast<std::size_t>(kept_end - name_offsets_.get());
+  // Entries that are not regular files or vanished are dropped, keeping the order; a file
+  // whose status cannot be read is an error.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < frame_count_; ++i) {
+    const char* path = names + name_offsets_[i];
+    ReplayPathKind kind = ReplayPathKind::kMissing;
+    std::uint64_t size_bytes = 0;
+    if (const int error = file_system_->path_status(path, kind, size_bytes); error != 0) {
+      return fail_with_errno("stat", path, error);
+    }
+    if (kind == ReplayPathKind::kRegularFile) name_offsets_[kept++] = name_offsets_[i];
+  }
+  frame_count_ = kept;
   if (frame_count_ == 0) {
     last_error_detail_ = "no frame files in the replay directory";
     return HalError::kNotFound;
@@ -154,8 +211,15 @@ HalError ReplayCamera::list_files() {
       return HalError::kInvalidArgument;
     }
     if (const HalError error = add_path({}, path); error != HalError::kNone) return error;
-    if (!is_regular_file(frame_path(frame_count_ - 1))) {
-      last_error_detail_ = "a listed replay file does not exist";
+    const char* listed = frame_path(frame_count_ - 1);
+    ReplayPathKind kind = ReplayPathKind::kMissing;
+    std::uint64_t size_bytes = 0;
+    if (const int error = file_system_->path_status(listed, kind, size_bytes); error != 0) {
+      return fail_with_errno("stat", listed, error);
+    }
+    if (kind != ReplayPathKind::kRegularFile) {
+      last_error_detail_ = kind == ReplayPathKind::kMissing ? "a listed replay file does not exist"
+                                                            : "a listed replay file is not a file";
       return HalError::kNotFound;
     }
     begin = end + 1;
@@ -166,10 +230,15 @@ HalError ReplayCamera::list_files() {
 HalError ReplayCamera::preload_frames() {
   std::size_t total_bytes = 0;
   for (std::size_t i = 0; i < frame_count_; ++i) {
-    struct stat file_stat {};
-    if (::stat(frame_path(i), &file_stat) != 0) return hal_error_from_errno(errno);
-    // A frame's pixels never take more bytes than its file.
-    total_bytes += std::min(static_cast<std::size_t>(file_stat.st_size), kFrameFileCapacityBytes);
+    ReplayPathKind kind = ReplayPathKind::kMissing;
+    std::uint64_t size_bytes = 0;
+    if (const int error = file_system_->path_status(frame_path(i), kind, size_bytes); error != 0) {
+      return fail_with_errno("stat", frame_path(i), error);
+    }
+    // A frame's pixels never take more bytes than its file (compared in 64 bits: a file past
+    // 4 GiB does not wrap on a 32-bit target).
+    total_bytes +=
+        static_cast<std::size_t>(std::min<std::uint64_t>(size_bytes, kFrameFileCapacityBytes));
   }
   if (mode_ == ReplayMode::kAuto && total_bytes > kPreloadLimitBytes) return HalError::kNone;
   pixels_.reset(new (std::nothrow) std::byte[total_bytes]);
@@ -195,8 +264,16 @@ HalError ReplayCamera::start() {
     return HalError::kInvalidArgument;
   }
   const bool single = std::strchr(source_.data(), ',') == nullptr;
-  HalError error =
-      single && is_directory(source_.data()) ? list_directory(source_.data()) : list_files();
+  ReplayPathKind kind = ReplayPathKind::kMissing;
+  std::uint64_t size_bytes = 0;
+  HalError error = HalError::kNone;
+  if (const int status_error =
+          single ? file_system_->path_status(source_.data(), kind, size_bytes) : 0;
+      status_error != 0) {
+    error = fail_with_errno("stat", source_.data(), status_error);
+  } else {
+    error = kind == ReplayPathKind::kDirectory ? list_directory(source_.data()) : list_files();
+  }
   if (error == HalError::kNone && mode_ != ReplayMode::kStream) error = preload_frames();
   if (error == HalError::kNone && !preloaded_) {
     pixels_.reset(new (std::nothrow) std::byte[kFrameFileCapacityBytes]);
@@ -227,7 +304,9 @@ HalError ReplayCamera::next_frame(FrameView& frame, int /*timeout_ms*/) {
     error = read_frame_file(frame_path(index), std::span(pixels_.get(), kFrameFileCapacityBytes),
                             streamed);
   }
-  last_error_detail_ = info->error_detail;
+  // The streamed frame's info is gone after this call: the detail is copied.
+  std::snprintf(detail_text_.data(), detail_text_.size(), "%s", info->error_detail);
+  last_error_detail_ = detail_text_.data();
   if (error != HalError::kNone) return error;
 
   frame = frame_view(*info, std::span<const std::byte>(pixels, info->data_bytes));

@@ -1,9 +1,12 @@
 #include "hal/camera/usb/usb_camera.h"
 
 #include <libusb.h>
+#include <poll.h>
 #include <time.h>
 
+#include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cstring>
 #include <new>
 
@@ -78,6 +81,40 @@ void UsbCamera::on_transfer_done(libusb_transfer* transfer) {
                                  static_cast<std::size_t>(transfer->actual_length));
 }
 
+void UsbCamera::on_pollfd_added(int fd, short events, void* user_data) {
+  auto& camera = *static_cast<UsbCamera*>(user_data);
+  for (std::size_t i = 0; i < camera.poll_fd_count_; ++i) {
+    if (camera.poll_fds_[i].fd == fd) {
+      camera.poll_fds_[i].events = events;
+      return;
+    }
+  }
+  // libusb opens three descriptors for one device; more would be a libusb we do not know.
+  if (camera.poll_fd_count_ < kMaxPollFds)
+    camera.poll_fds_[camera.poll_fd_count_++] = {fd, events, 0};
+}
+
+void UsbCamera::on_pollfd_removed(int fd, void* user_data) {
+  auto& camera = *static_cast<UsbCamera*>(user_data);
+  const auto end = camera.poll_fds_.begin() + static_cast<std::ptrdiff_t>(camera.poll_fd_count_);
+  const auto kept = std::remove_if(camera.poll_fds_.begin(), end,
+                                   [fd](const pollfd& entry) { return entry.fd == fd; });
+  camera.poll_fd_count_ = static_cast<std::size_t>(kept - camera.poll_fds_.begin());
+}
+
+int UsbCamera::handle_events_for(int timeout_ms) {
+  // Where libusb's timeouts are not descriptors (no timerfd), poll in short steps for them.
+  constexpr int kTimeoutStepMs = 10;
+  if (libusb_pollfds_handle_timeouts(context_) == 0)
+    timeout_ms = std::min(timeout_ms, kTimeoutStepMs);
+  std::array<pollfd, kMaxPollFds> ready = poll_fds_;
+  if (::poll(ready.data(), poll_fd_count_, timeout_ms) < 0 && errno != EINTR)
+    return LIBUSB_ERROR_IO;
+  // A zero timeval is all zero bytes whatever the size of the library's time_t.
+  timeval no_wait{};
+  return libusb_handle_events_timeout_completed(context_, &no_wait, nullptr);
+}
+
 void UsbCamera::handle_completion(Slot& slot, int status, std::size_t received_bytes) {
   slot.state = SlotState::kIdle;
   switch (status) {
@@ -148,6 +185,18 @@ HalError UsbCamera::start() {
     context_ = nullptr;
     return error;
   }
+  // The descriptors libusb has now, and through the notifiers those it opens later (the
+  // device's). libusb allocates the list; this is start-up.
+  libusb_set_pollfd_notifiers(context_, on_pollfd_added, on_pollfd_removed, this);
+  const libusb_pollfd** initial = libusb_get_pollfds(context_);
+  if (initial == nullptr) {
+    stop();
+    return HalError::kUnsupported;
+  }
+  for (const libusb_pollfd** entry = initial; *entry != nullptr; ++entry) {
+    on_pollfd_added((*entry)->fd, (*entry)->events, this);
+  }
+  libusb_free_pollfds(initial);
   handle_ = libusb_open_device_with_vid_pid(context_, config_.vendor_id, config_.product_id);
   if (handle_ == nullptr) {
     stop();
@@ -272,9 +321,8 @@ HalError UsbCamera::next_frame(FrameView& frame, int timeout_ms) {
     // A negative timeout waits for ever, a second of event handling at a time.
     const std::int64_t left_ns = timeout_ms < 0 ? 1'000'000'000 : deadline_ns - monotonic_now_ns();
     if (left_ns <= 0) return HalError::kTimeout;
-    timeval wait{static_cast<time_t>(left_ns / 1'000'000'000),
-                 static_cast<suseconds_t>(left_ns % 1'000'000'000 / kNsPerUs)};
-    const int result = libusb_handle_events_timeout_completed(context_, &wait, nullptr);
+    // Rounded up: a wait of less than 1 ms is still a wait.
+    const int result = handle_events_for(static_cast<int>((left_ns + kNsPerMs - 1) / kNsPerMs));
     if (result == LIBUSB_ERROR_NO_DEVICE) device_lost_ = true;
     if (result < 0 && result != LIBUSB_ERROR_INTERRUPTED && result != LIBUSB_ERROR_NO_DEVICE) {
       return from_libusb(result);
@@ -309,8 +357,8 @@ void UsbCamera::stop() {
       in_flight = in_flight || slots_[i].state == SlotState::kInFlight;
     }
     if (!in_flight) break;
-    timeval wait{0, 20'000};
-    libusb_handle_events_timeout_completed(context_, &wait, nullptr);
+    constexpr int kCancelWaitMs = 20;
+    handle_events_for(kCancelWaitMs);
   }
   for (std::uint32_t i = 0; i < slot_count_; ++i) {
     libusb_free_transfer(slots_[i].transfer);
@@ -323,8 +371,10 @@ void UsbCamera::stop() {
   interface_claimed_ = false;
   if (handle_ != nullptr) libusb_close(handle_);
   handle_ = nullptr;
+  libusb_set_pollfd_notifiers(context_, nullptr, nullptr, nullptr);
   libusb_exit(context_);
   context_ = nullptr;
+  poll_fd_count_ = 0;
   device_lost_ = false;
   have_sequence_ = false;
 }

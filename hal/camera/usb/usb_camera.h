@@ -4,6 +4,8 @@
 // frame; libusb events are handled inside next_frame(), no thread of our own.
 #pragma once
 
+#include <poll.h>
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -80,6 +82,12 @@ class UsbCamera final : public Camera {
   };
 
   static void on_transfer_done(libusb_transfer* transfer);
+  static void on_pollfd_added(int fd, short events, void* user_data);
+  static void on_pollfd_removed(int fd, void* user_data);
+  // Waits up to timeout_ms for libusb's descriptors, then handles what is pending; a libusb
+  // code. We poll ourselves so that no struct timeval (time_t) other than a zero one crosses
+  // into libusb: Debian 12's armhf libusb is built with a 32-bit time_t, our code with 64.
+  int handle_events_for(int timeout_ms);
   void handle_completion(Slot& slot, int status, std::size_t received_bytes);
   HalError submit(Slot& slot);
   HalError control_out(std::uint8_t request, std::uint16_t value, std::uint16_t index);
@@ -109,6 +117,10 @@ class UsbCamera final : public Camera {
   std::uint64_t dropped_frames_ = 0;
   std::uint64_t stalls_cleared_ = 0;
   std::uint64_t transfer_timeouts_ = 0;
+  // libusb's file descriptors (its event and timer fds, the device's), kept by its notifiers.
+  static constexpr std::size_t kMaxPollFds = 8;
+  std::array<pollfd, kMaxPollFds> poll_fds_{};
+  std::size_t poll_fd_count_ = 0;
 };
 
 }  // namespace zenith::hal

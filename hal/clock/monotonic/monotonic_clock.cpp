@@ -8,7 +8,7 @@ std::int64_t MonotonicClock::monotonic_ns() const {
   timespec now{};
   // CLOCK_MONOTONIC cannot fail with a valid timespec pointer.
   ::clock_gettime(CLOCK_MONOTONIC, &now);
-  return std::int64_t{now.tv_sec} * 1'000'000'000 + now.tv_nsec;
+  return timespec_ns(now);
 }
 
 }  // namespace zenith::hal
