@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 
 namespace zenith::hal {
 
@@ -54,6 +55,8 @@ HalError PosixFile::write_at(std::size_t offset, std::span<const std::byte> data
 HalError PosixFile::size_bytes(std::size_t& size) const {
   struct stat file_stat {};
   if (::fstat(fd_, &file_stat) != 0) return hal_error_from_errno(errno);
+  // On a 32-bit target a file can be larger than size_t counts (off_t is 64-bit everywhere).
+  if (static_cast<std::uint64_t>(file_stat.st_size) > SIZE_MAX) return HalError::kUnsupported;
   size = static_cast<std::size_t>(file_stat.st_size);
   return HalError::kNone;
 }

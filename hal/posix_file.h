@@ -27,7 +27,7 @@ class PosixFile {
   HalError read_at(std::size_t offset, std::span<std::byte> out) const;
   // Writes all of `data` at `offset`.
   HalError write_at(std::size_t offset, std::span<const std::byte> data) const;
-  // Size of the file in bytes, through fstat.
+  // Size of the file in bytes, through fstat; kUnsupported if size_t cannot hold it (32-bit).
   HalError size_bytes(std::size_t& size) const;
   // Closes the descriptor (safe to call twice); reports the close error.
   HalError close();

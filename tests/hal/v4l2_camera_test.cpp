@@ -266,14 +266,24 @@ TEST_F(V4l2CameraTest, RefusesDevicesThatCannotDeliverTheFrame) {
   device_.formats = {V4L2_PIX_FMT_YUYV};
   EXPECT_EQ(camera.start(), HalError::kUnsupported);
   EXPECT_EQ(device_.open_fds, 0);
+  // What the camera offered and what the build takes, for the log.
+  EXPECT_STREQ(camera.last_error_detail(),
+               "the camera answers 768 x 576 YUYV; this build takes 768 x 576 mono, 8- or 16-bit "
+               "(V4L2 Y16, Y12, Y10 or GREY)");
 
   device_.formats = {V4L2_PIX_FMT_GREY};
   device_.width = 640;  // the driver adjusts the size: no match
   EXPECT_EQ(camera.start(), HalError::kUnsupported);
+  EXPECT_NE(std::string(camera.last_error_detail()).find("answers 640 x 576 GREY"),
+            std::string::npos)
+      << camera.last_error_detail();
 
   device_.width = 768;
   device_.caps = V4L2_CAP_VIDEO_CAPTURE;  // no streaming I/O
   EXPECT_EQ(camera.start(), HalError::kUnsupported);
+  EXPECT_NE(std::string(camera.last_error_detail()).find("no video capture device with streaming"),
+            std::string::npos)
+      << camera.last_error_detail();
 
   device_.caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
   device_.buffers_granted = 1;

@@ -70,6 +70,8 @@ class UsbCamera final : public Camera {
   std::uint64_t dropped_frames() const { return dropped_frames_; }
   std::uint64_t stalls_cleared() const { return stalls_cleared_; }
   std::uint64_t transfer_timeouts() const { return transfer_timeouts_; }
+  // What was wrong with the last malformed frame (kCorrupt): its header against the config.
+  const char* last_error_detail() const override { return detail_.data(); }
 
  private:
   enum class SlotState : std::uint8_t { kIdle, kInFlight, kReady, kHeld, kStalled };
@@ -121,6 +123,7 @@ class UsbCamera final : public Camera {
   static constexpr std::size_t kMaxPollFds = 8;
   std::array<pollfd, kMaxPollFds> poll_fds_{};
   std::size_t poll_fd_count_ = 0;
+  std::array<char, 192> detail_{};
 };
 
 }  // namespace zenith::hal

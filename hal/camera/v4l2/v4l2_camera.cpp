@@ -8,6 +8,7 @@
 
 #include <bit>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 #include "hal/linux_syscalls.h"
@@ -72,6 +73,7 @@ int V4l2Camera::ioctl(unsigned long request, void* argument) const {
 }
 
 HalError V4l2Camera::negotiate_format() {
+  v4l2_pix_format answered{};  // the driver's answer to the last format asked
   for (const FormatChoice& choice : kFormats) {
     v4l2_format format{};
     format.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -81,6 +83,7 @@ HalError V4l2Camera::negotiate_format() {
     format.fmt.pix.field = V4L2_FIELD_NONE;
     const int result = ioctl(VIDIOC_S_FMT, &format);
     if (result == -EBUSY || result == -ENODEV) return from_result(result);
+    if (result == 0) answered = format.fmt.pix;
     // The driver answers with what it will really do: anything else than asked is no match.
     if (result < 0 || format.fmt.pix.pixelformat != choice.fourcc ||
         format.fmt.pix.width != config_.width_px || format.fmt.pix.height != config_.height_px) {
@@ -98,6 +101,15 @@ HalError V4l2Camera::negotiate_format() {
     frame_bytes_ = stride * (config_.height_px - 1) + row_bytes;
     return HalError::kNone;
   }
+  const std::uint32_t fourcc = answered.pixelformat;
+  const char code[5] = {static_cast<char>(fourcc & 0xFF), static_cast<char>(fourcc >> 8 & 0xFF),
+                        static_cast<char>(fourcc >> 16 & 0xFF),
+                        static_cast<char>(fourcc >> 24 & 0xFF), '\0'};
+  std::snprintf(detail_.data(), detail_.size(),
+                "the camera answers %u x %u %s; this build takes %u x %u mono, 8- or 16-bit "
+                "(V4L2 Y16, Y12, Y10 or GREY)",
+                answered.width, answered.height, fourcc == 0 ? "with no format" : code,
+                config_.width_px, config_.height_px);
   return HalError::kUnsupported;
 }
 
@@ -115,7 +127,12 @@ HalError V4l2Camera::map_buffers() {
     buffer.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     buffer.memory = V4L2_MEMORY_MMAP;
     if (const int result = ioctl(VIDIOC_QUERYBUF, &buffer); result < 0) return from_result(result);
-    if (buffer.length < frame_bytes_) return HalError::kUnsupported;
+    if (buffer.length < frame_bytes_) {
+      std::snprintf(detail_.data(), detail_.size(),
+                    "the driver's buffer %u holds %u bytes, less than one frame (%zu bytes)", i,
+                    buffer.length, frame_bytes_);
+      return HalError::kUnsupported;
+    }
     int error = 0;
     void* address = sys_.mmap(fd_, buffer.length, buffer.m.offset, &error);
     if (address == nullptr) return hal_error_from_errno(error);
@@ -163,6 +180,7 @@ void V4l2Camera::find_controls() {
 
 HalError V4l2Camera::start() {
   stop();
+  detail_[0] = '\0';
   if (config_.width_px == 0 || config_.height_px == 0) return HalError::kInvalidArgument;
   const int fd = sys_.open(config_.device.data(), O_RDWR | O_NONBLOCK);
   if (fd < 0) return from_result(fd);
@@ -174,6 +192,10 @@ HalError V4l2Camera::start() {
                                    ? capability.device_caps
                                    : capability.capabilities;
     if ((caps & V4L2_CAP_VIDEO_CAPTURE) == 0 || (caps & V4L2_CAP_STREAMING) == 0) {
+      std::snprintf(detail_.data(), detail_.size(),
+                    "%s is no video capture device with streaming I/O (V4L2 capabilities "
+                    "0x%08x); this build takes a V4L2 capture device that streams by mmap",
+                    config_.device.data(), caps);
       error = HalError::kUnsupported;
     }
   }

@@ -81,6 +81,8 @@ class V4l2Camera final : public Camera {
   std::uint32_t exposure_us() const { return exposure_us_; }
   std::uint64_t error_buffers() const { return error_buffers_; }
   std::uint64_t dropped_frames() const { return dropped_frames_; }
+  // Why start() refused the device: what it offered and what this build takes.
+  const char* last_error_detail() const override { return detail_.data(); }
 
  private:
   struct Control {
@@ -126,6 +128,7 @@ class V4l2Camera final : public Camera {
   std::uint32_t last_sequence_ = 0;
   std::uint64_t error_buffers_ = 0;
   std::uint64_t dropped_frames_ = 0;
+  std::array<char, 192> detail_{};
 };
 
 }  // namespace zenith::hal

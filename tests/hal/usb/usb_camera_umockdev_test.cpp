@@ -11,6 +11,7 @@
 #include <cstring>
 #include <deque>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "hal/camera/usb/usb_camera.h"
@@ -345,7 +346,14 @@ TEST_F(UsbCameraTest, CorruptFramesGapsStallsAndTimeouts) {
   camera_.push({BulkEvent::kFrame, 16, 0, usb_protocol::kFrameMagic, 0, 8});
   EXPECT_EQ(usb.next_frame(frame, 2000), HalError::kCorrupt);
   EXPECT_EQ(usb.next_frame(frame, 2000), HalError::kCorrupt);
+  EXPECT_STREQ(usb.last_error_detail(), "the camera flagged frame 11 damaged");
   EXPECT_EQ(usb.next_frame(frame, 2000), HalError::kCorrupt);
+  // The short frame: what arrived against what this build takes.
+  EXPECT_NE(std::string(usb.last_error_detail()).find("a frame of 100 bytes"), std::string::npos)
+      << usb.last_error_detail();
+  EXPECT_NE(std::string(usb.last_error_detail()).find("this build takes 64 x 32, 8- to 16-bit"),
+            std::string::npos)
+      << usb.last_error_detail();
   EXPECT_EQ(usb.corrupt_frames(), 3u);
   ASSERT_EQ(usb.next_frame(frame, 2000), HalError::kNone);
   EXPECT_EQ(frame.sequence, 15u);
