@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -60,22 +62,28 @@ struct MappedFile {
   std::size_t size = 0;
 };
 
+// False with errno set to why (the callers print it): open, fstat or mmap's errno, ENODATA for
+// an empty file, EFBIG for one larger than a 32-bit target's address space.
 bool map_file(const char* path, MappedFile& out) {
   const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
   if (fd < 0) return false;
   struct stat info {};
-  bool ok = ::fstat(fd, &info) == 0 && info.st_size > 0;
-  if (ok) {
+  int error = ::fstat(fd, &info) == 0 ? 0 : errno;
+  if (error == 0 && info.st_size <= 0) error = ENODATA;
+  if (error == 0 && static_cast<std::uint64_t>(info.st_size) > SIZE_MAX) error = EFBIG;
+  if (error == 0) {
     void* address =
         ::mmap(nullptr, static_cast<std::size_t>(info.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
-    ok = address != MAP_FAILED;
-    if (ok) {
+    if (address == MAP_FAILED) {
+      error = errno;
+    } else {
       out.data = static_cast<const std::byte*>(address);
       out.size = static_cast<std::size_t>(info.st_size);
     }
   }
   ::close(fd);
-  return ok;
+  errno = error;
+  return error == 0;
 }
 
 // The default pattern database: patterns.zpat in the catalog's folder (share/zenith/ by default).

@@ -337,5 +337,19 @@ TEST_F(DaemonProcessTest, UsageErrorsExitWithCode2) {
   EXPECT_NE(bad_sim.err.find("colour=red"), std::string::npos) << bad_sim.err;
 }
 
+// A replay source the file system refuses is logged with the call, the path and the errno
+// (hal's replay camera through Camera::last_error_detail), never as "no files".
+TEST_F(DaemonProcessTest, AReplayDirectoryErrorIsLoggedWithItsErrno) {
+  const std::string file = path("not_a_folder.fits");
+  std::ofstream(file) << "SIMPLE";
+  const std::string through_file = file + "/frames";
+  const ProcessResult r =
+      run(daemon_args("replay:" + through_file, path("r.flash")), "", "replay_errno");
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("stat " + through_file + ": Not a directory (ENOTDIR)"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("no .fits"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace zenith::firmware::daemon::test

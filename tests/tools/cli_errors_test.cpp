@@ -1,9 +1,9 @@
 // Every error a user can hit in the `zenith` CLI (catalog build|info|cone, simulate, calibrate,
 // attitude, report; the console's are in console_pty_test.cpp): missing and unreadable files, wrong
-// formats, bad option values, no time or site, too few or unidentifiable stars, an invalid
-// calibration, unwritable outputs. Each case checks the exit status of the contract (2 usage,
-// 3 unreadable input or output, 4 no valid solution) and a key phrase of the message: what was
-// wrong and what to do.
+// formats and frames the device does not take (size, bit depth), bad option values, no time or
+// site, too few or unidentifiable stars, an invalid calibration, unwritable outputs. Each case
+// checks the exit status of the contract (2 usage, 3 unreadable input or output, 4 no valid
+// solution) and a key phrase of the message: what was wrong and what to do.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -47,6 +47,10 @@ class CliErrors : public ::testing::Test {
         run({ZENITH_CLI, "calibrate", path("ok.fits"), "--json"}, path("result"));
     ASSERT_EQ(json.exit_code, 0) << json.err;
     write("text.fits", "SIMPLE? no: this is a text file, not a frame\n");
+    // Frames the device does not take: another camera's size, floating-point samples.
+    write("large.fits", fits_header(16, 1392, 1040));
+    write("float.fits", fits_header(-32, 64, 48));
+    write("large.pgm", "P5\n1392 1040\n65535\n");
     write("corrupt.zcal", std::string(200, 'x'));
     write("text.zcat",
           "Not a catalog: a text file long enough to pass the size check of the "
@@ -66,6 +70,26 @@ class CliErrors : public ::testing::Test {
   static void write(const std::string& name, const std::string& text) {
     std::ofstream out(path(name), std::ios::binary);
     out << text;
+  }
+
+  // A FITS primary header (no data: the readers refuse these before reading pixels).
+  static std::string fits_header(int bitpix, int width_px, int height_px) {
+    std::string header;
+    const auto card = [&header](const std::string& key, const std::string& value) {
+      std::string line = key;
+      line.resize(8, ' ');
+      line += value.empty() ? "" : "= " + std::string(20 - value.size(), ' ') + value;
+      line.resize(80, ' ');
+      header += line;
+    };
+    card("SIMPLE", "T");
+    card("BITPIX", std::to_string(bitpix));
+    card("NAXIS", "2");
+    card("NAXIS1", std::to_string(width_px));
+    card("NAXIS2", std::to_string(height_px));
+    card("END", "");
+    header.resize(2880, ' ');
+    return header;
   }
 
   static void simulate(const std::string& name, const std::vector<std::string>& extra) {
@@ -185,6 +209,18 @@ TEST_F(CliErrors, Calibrate) {
        3,
        {"missing.fits", "cannot open the frame file", "give FITS frames"}},
       {{"calibrate", path("text.fits")}, 3, {"text.fits", "give FITS frames"}},
+      {{"calibrate", path("large.fits")},
+       3,
+       {"large.fits", "FITS frame is 1392 x 1040 at 16 bits", "this build takes at most 768 x 576",
+        "8- or 16-bit mono", "convert the frame to what the device takes"}},
+      {{"calibrate", path("large.pgm")},
+       3,
+       {"PGM frame is 1392 x 1040 at 16 bits", "this build takes at most 768 x 576",
+        "maxval 1..65535"}},
+      {{"calibrate", path("float.fits")},
+       3,
+       {"FITS BITPIX is -32", "this build takes 8- or 16-bit mono",
+        "convert the frame to what the device takes"}},
       {{"calibrate", path("ok.pgm")}, 2, {"the frame has no time", "give --utc"}},
       {{"calibrate", path("ok.pgm"), "--utc", kUtc},
        2,
@@ -230,6 +266,9 @@ TEST_F(CliErrors, Attitude) {
        {"is not a usable calibration record", "calibrate again"}},
       {{"attitude", path("missing.fits"), "--calib", cal}, 3, {"cannot open the frame file"}},
       {{"attitude", path("text.fits"), "--calib", cal}, 3, {"give FITS frames"}},
+      {{"attitude", path("large.fits"), "--calib", cal},
+       3,
+       {"FITS frame is 1392 x 1040 at 16 bits", "this build takes at most 768 x 576"}},
       {{"attitude", path("ok.pgm"), "--calib", cal}, 2, {"give --utc"}},
       {{"attitude", path("ok.fits"), "--calib", cal, "--utc", "noon"}, 2, {"is not ISO 8601"}},
       {{"attitude", path("blank.fits"), "--calib", cal},
