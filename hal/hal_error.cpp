@@ -1,6 +1,8 @@
 #include "hal/hal_error.h"
 
 #include <cerrno>
+#include <cstdarg>
+#include <cstdio>
 
 namespace zenith::hal {
 
@@ -72,6 +74,15 @@ HalError hal_error_from_errno(int errno_value) {
     default:
       return HalError::kIo;
   }
+}
+
+void format_error_detail(char* out, std::size_t capacity, const char* format, ...) {
+  if (capacity == 0) return;
+  std::va_list args;
+  va_start(args, format);
+  // Cut to the buffer on purpose: vsnprintf always terminates the text.
+  std::vsnprintf(out, capacity, format, args);
+  va_end(args);
 }
 
 }  // namespace zenith::hal

@@ -2,6 +2,7 @@
 // their syscall seam (hal_error_from_errno); callers add the context.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace zenith::hal {
@@ -28,5 +29,10 @@ const char* to_string(HalError error);
 
 // Maps an errno value to a HalError (unknown values to kIo).
 HalError hal_error_from_errno(int errno_value);
+
+// printf into a backend's error-detail buffer of `capacity` chars, cut to fit (a detail may
+// name a long path): the text callers add to a HalError.
+__attribute__((format(printf, 3, 4))) void format_error_detail(char* out, std::size_t capacity,
+                                                               const char* format, ...);
 
 }  // namespace zenith::hal

@@ -4,7 +4,6 @@
 
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string_view>
@@ -110,10 +109,11 @@ HalError read_metadata(fitsfile* fits, FrameFileInfo& info) {
       return frame_file_fail(info, HalError::kCorrupt, "bad TIMESYS");
     case KeyResult::kPresent:
       if (std::string_view(text) != "UTC") {
-        std::snprintf(info.error_detail, sizeof info.error_detail,
-                      "TIMESYS is '%s'; this build takes DATE-OBS/DATE-AVG in UTC (TIMESYS 'UTC' "
-                      "or none)",
-                      text);
+        format_error_detail(
+            info.error_detail, sizeof info.error_detail,
+            "TIMESYS is '%s'; this build takes DATE-OBS/DATE-AVG in UTC (TIMESYS 'UTC' "
+            "or none)",
+            text);
         return HalError::kUnsupported;
       }
       break;
@@ -208,8 +208,9 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
   fits_get_img_equivtype(fits.get(), &equivalent_bitpix, &status);
   if (status != 0) return frame_file_fail(info, HalError::kCorrupt, "bad FITS primary header");
   if (naxis != 2) {
-    std::snprintf(info.error_detail, sizeof info.error_detail,
-                  "FITS NAXIS is %d; this build takes 2-D images, %s", naxis, kFrameFormatsTaken);
+    format_error_detail(info.error_detail, sizeof info.error_detail,
+                        "FITS NAXIS is %d; this build takes 2-D images, %s", naxis,
+                        kFrameFormatsTaken);
     return HalError::kUnsupported;
   }
   const bool is_8bit = bitpix == BYTE_IMG && equivalent_bitpix == BYTE_IMG;
@@ -217,9 +218,9 @@ HalError read_fits(const char* path, std::span<std::byte> pixels, FrameFileInfo&
   const bool is_16bit =
       bitpix == SHORT_IMG && (equivalent_bitpix == USHORT_IMG || equivalent_bitpix == SHORT_IMG);
   if (!is_8bit && !is_16bit) {
-    std::snprintf(info.error_detail, sizeof info.error_detail,
-                  "FITS BITPIX is %d (%d after BZERO/BSCALE); this build takes %s, BSCALE 1",
-                  bitpix, equivalent_bitpix, kFrameFormatsTaken);
+    format_error_detail(info.error_detail, sizeof info.error_detail,
+                        "FITS BITPIX is %d (%d after BZERO/BSCALE); this build takes %s, BSCALE 1",
+                        bitpix, equivalent_bitpix, kFrameFormatsTaken);
     return HalError::kUnsupported;
   }
   if (naxes[0] <= 0 || naxes[1] <= 0) {

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <new>
 
@@ -90,8 +89,8 @@ const ReplayFileSystem& system_replay_file_system() {
 
 HalError ReplayCamera::fail_with_errno(const char* call, const char* path, int errno_value) {
   const char* name = ::strerrorname_np(errno_value);
-  std::snprintf(detail_text_.data(), detail_text_.size(), "%s %s: %s (%s)", call, path,
-                std::strerror(errno_value), name != nullptr ? name : "unknown errno");
+  format_error_detail(detail_text_.data(), detail_text_.size(), "%s %s: %s (%s)", call, path,
+                      std::strerror(errno_value), name != nullptr ? name : "unknown errno");
   last_error_detail_ = detail_text_.data();
   return hal_error_from_errno(errno_value);
 }
@@ -305,7 +304,7 @@ HalError ReplayCamera::next_frame(FrameView& frame, int /*timeout_ms*/) {
                             streamed);
   }
   // The streamed frame's info is gone after this call: the detail is copied.
-  std::snprintf(detail_text_.data(), detail_text_.size(), "%s", info->error_detail);
+  format_error_detail(detail_text_.data(), detail_text_.size(), "%s", info->error_detail);
   last_error_detail_ = detail_text_.data();
   if (error != HalError::kNone) return error;
 

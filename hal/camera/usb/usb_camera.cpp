@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <bit>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <new>
 
@@ -272,15 +271,16 @@ HalError UsbCamera::take_ready(FrameView& frame, bool& taken) {
   const auto bits = std::to_integer<std::uint8_t>(header[10]);
   if (!well_formed || bits < 8 || bits > 16) {
     if ((std::to_integer<unsigned>(header[11]) & usb_protocol::kFlagDamaged) != 0) {
-      std::snprintf(detail_.data(), detail_.size(), "the camera flagged frame %u damaged",
-                    read_le<std::uint32_t>(header + 12));
+      format_error_detail(detail_.data(), detail_.size(), "the camera flagged frame %u damaged",
+                          read_le<std::uint32_t>(header + 12));
     } else {
-      std::snprintf(detail_.data(), detail_.size(),
-                    "a frame of %zu bytes, header %u x %u at %u bits; this build takes %u x %u, "
-                    "8- to 16-bit, in %zu bytes (hal/camera/usb/PROTOCOL.md)",
-                    slot.received_bytes, read_le<std::uint16_t>(header + 6),
-                    read_le<std::uint16_t>(header + 8), bits, config_.width_px, config_.height_px,
-                    frame_bytes());
+      format_error_detail(
+          detail_.data(), detail_.size(),
+          "a frame of %zu bytes, header %u x %u at %u bits; this build takes %u x %u, "
+          "8- to 16-bit, in %zu bytes (hal/camera/usb/PROTOCOL.md)",
+          slot.received_bytes, read_le<std::uint16_t>(header + 6),
+          read_le<std::uint16_t>(header + 8), bits, config_.width_px, config_.height_px,
+          frame_bytes());
     }
     ++corrupt_frames_;
     slot.state = SlotState::kIdle;

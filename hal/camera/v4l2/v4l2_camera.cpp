@@ -8,7 +8,6 @@
 
 #include <bit>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 
 #include "hal/linux_syscalls.h"
@@ -105,11 +104,11 @@ HalError V4l2Camera::negotiate_format() {
   const char code[5] = {static_cast<char>(fourcc & 0xFF), static_cast<char>(fourcc >> 8 & 0xFF),
                         static_cast<char>(fourcc >> 16 & 0xFF),
                         static_cast<char>(fourcc >> 24 & 0xFF), '\0'};
-  std::snprintf(detail_.data(), detail_.size(),
-                "the camera answers %u x %u %s; this build takes %u x %u mono, 8- or 16-bit "
-                "(V4L2 Y16, Y12, Y10 or GREY)",
-                answered.width, answered.height, fourcc == 0 ? "with no format" : code,
-                config_.width_px, config_.height_px);
+  format_error_detail(detail_.data(), detail_.size(),
+                      "the camera answers %u x %u %s; this build takes %u x %u mono, 8- or 16-bit "
+                      "(V4L2 Y16, Y12, Y10 or GREY)",
+                      answered.width, answered.height, fourcc == 0 ? "with no format" : code,
+                      config_.width_px, config_.height_px);
   return HalError::kUnsupported;
 }
 
@@ -128,9 +127,9 @@ HalError V4l2Camera::map_buffers() {
     buffer.memory = V4L2_MEMORY_MMAP;
     if (const int result = ioctl(VIDIOC_QUERYBUF, &buffer); result < 0) return from_result(result);
     if (buffer.length < frame_bytes_) {
-      std::snprintf(detail_.data(), detail_.size(),
-                    "the driver's buffer %u holds %u bytes, less than one frame (%zu bytes)", i,
-                    buffer.length, frame_bytes_);
+      format_error_detail(detail_.data(), detail_.size(),
+                          "the driver's buffer %u holds %u bytes, less than one frame (%zu bytes)",
+                          i, buffer.length, frame_bytes_);
       return HalError::kUnsupported;
     }
     int error = 0;
@@ -192,10 +191,10 @@ HalError V4l2Camera::start() {
                                    ? capability.device_caps
                                    : capability.capabilities;
     if ((caps & V4L2_CAP_VIDEO_CAPTURE) == 0 || (caps & V4L2_CAP_STREAMING) == 0) {
-      std::snprintf(detail_.data(), detail_.size(),
-                    "%s is no video capture device with streaming I/O (V4L2 capabilities "
-                    "0x%08x); this build takes a V4L2 capture device that streams by mmap",
-                    config_.device.data(), caps);
+      format_error_detail(detail_.data(), detail_.size(),
+                          "%s is no video capture device with streaming I/O (V4L2 capabilities "
+                          "0x%08x); this build takes a V4L2 capture device that streams by mmap",
+                          config_.device.data(), caps);
       error = HalError::kUnsupported;
     }
   }
