@@ -1,4 +1,4 @@
-// Reference frames of ../shared/guides/frames.md as rotations: the base attitude (heading,
+// Reference frames of docs/frames.md as rotations: the base attitude (heading,
 // pitch, roll; aerospace Z-Y-X) between `ned` and `base`, and the nominal camera mounting
 // between `base` and `cam`. Rotations are named R_to_from_from: v_to = R_to_from_from * v_from.
 #pragma once

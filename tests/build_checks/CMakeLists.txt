@@ -1,5 +1,6 @@
 # Checks on the build itself: the core links no exception machinery, the modules include only
-# what their README allows, and the sources are formatted.
+# what their README allows, the sources are formatted, and the documents stay inside the
+# repository with every link resolving.
 set(zenith_core_archives "")
 foreach(lib zenith_calib zenith_catalog zenith_hal zenith_firmware)
   get_target_property(lib_type ${lib} TYPE)
@@ -13,6 +14,11 @@ foreach(lib ${hal_backends})
 endforeach()
 add_test(NAME build_check.core_has_no_exceptions
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_no_exceptions.sh ${CMAKE_NM} ${zenith_core_archives})
+# The repository stands alone: nothing shipped points outside it, every document link resolves.
+add_test(NAME build_check.no_outside_references
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_no_outside_references.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME build_check.document_links
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_document_links.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME build_check.module_dependencies
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.sh ${PROJECT_SOURCE_DIR})
 if(ZENITH_BUILD_TOOLS)

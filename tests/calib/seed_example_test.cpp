@@ -1,8 +1,8 @@
-// The seed paper's example (METHOD.md): its time, site and 20 stars, observed places computed
-// here with ERFA directly (calib does not depend on catalog), a plausible sensor model with
-// 0.1 px centroid noise, the 14-parameter calibration, and the report in the seed's Table 1-2
-// format. Also: what the seed's printed parameters would mean, and the size of the error its
-// J2000 shortcut makes.
+// The seed paper's example (docs/calibration-method.md): its time, site and 20 stars, observed
+// places computed here with ERFA directly (calib does not depend on catalog), a plausible sensor
+// model with 0.1 px centroid noise, the 14-parameter calibration, and the report in the seed's
+// Table 1-2 format. Also: what the seed's printed parameters would mean, and the size of the error
+// its J2000 shortcut makes.
 #include <erfa.h>
 #include <gtest/gtest.h>
 
@@ -25,7 +25,8 @@ namespace {
 using testing::kDeg;
 constexpr double kArcsec = kDeg / 3600.0;
 
-// Tables 1-2, the reference columns alpha, delta (deg): J2000 ICRS positions (METHOD.md).
+// Tables 1-2, the reference columns alpha, delta (deg): J2000 ICRS positions
+// (docs/calibration-method.md).
 constexpr std::array<std::array<double, 2>, 20> kSeedStarsIcrsDeg = {{
     {24.21071, 38.45335}, {24.38359, 38.51619}, {22.54277, 38.58547}, {22.85963, 38.76712},
     {22.65236, 38.77939}, {23.59944, 38.84573}, {21.98137, 39.36429}, {24.58269, 39.35488},
@@ -228,7 +229,7 @@ TEST(SeedExample, TheJ2000ShortcutIsASilentNineArcminuteError) {
   // seed's tables suggest it did) gives residuals as good as the correct calibration, because
   // the affine terms absorb the offset, but the absolute orientation is wrong by it: 12 years
   // of precession (plus nutation and aberration) at this field, about 9.4' on the sky (10.5'
-  // in plain RA, the "about 11'" of METHOD.md).
+  // in plain RA, the "about 11'" of docs/calibration-method.md).
   const SeedSetup setup = make_seed_setup();
   std::vector<StarObservation> shortcut = setup.stars;
   for (std::size_t i = 0; i < shortcut.size(); ++i) {
@@ -279,8 +280,8 @@ TEST(SeedExample, ThePrintedParametersCannotBeSmallCorrections) {
   EXPECT_NEAR(printed.k17 * 383.5 * (383.5 * 383.5 + 287.5 * 287.5), 53.0, 1.0);
 
   // What they likely are: hypot(145.39, 209.87) = 255.3 px = 0.770 deg, the distance of the
-  // zenith of date from the seed's star field (0.78 deg, METHOD.md): pixel offsets of the
-  // zenith from the frame centre, printed where a and b belong.
+  // zenith of date from the seed's star field (0.78 deg, docs/calibration-method.md): pixel offsets
+  // of the zenith from the frame centre, printed where a and b belong.
   const Epoch epoch = seed_epoch();
   Eigen::Vector3d field = Eigen::Vector3d::Zero();
   for (const auto& star : kSeedStarsIcrsDeg) {

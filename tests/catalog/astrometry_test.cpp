@@ -183,8 +183,8 @@ TEST(ObservedPlaces, AgreeWithAstropyWithinOneMas) {
 // UT1 - UTC moves sidereal time by 15.04"/s * dUT1 = -6.0"; the equation of the equinoxes
 // that day is +15.0". So the paper's S_G is a mean sidereal time computed from UTC (within
 // 1.5"), not the apparent one from UT1 that the method calls for; its zenith is 7.5" east of
-// the true one in RA (about 5.9" on the sky at 38.5 deg). METHOD.md's remark that an apparent
-// sidereal time from UT1 agrees with S_G to about 1" is not borne out.
+// the true one in RA (about 5.9" on the sky at 38.5 deg). An apparent sidereal time from UT1
+// does not agree with S_G to about 1", as working notes on the paper once said.
 TEST(SeedEpoch, SiderealTimeAndZenithNextToThePaper) {
   const double paper_sg = (261.0 + 13.0 / 60 + 17.0 / 3600) * kRadPerDeg;
   const double paper_alpha0 = (22.0 + 36.0 / 60 + 57.5 / 3600) * kRadPerDeg;
@@ -213,8 +213,8 @@ TEST(SeedEpoch, SiderealTimeAndZenithNextToThePaper) {
   EXPECT_NEAR(arcsec(zenith.ra_rad, with_ut1.gast_rad() + c.site.east_longitude_rad), 0.0, 1e-6);
   EXPECT_NEAR(arcsec(zenith.dec_rad, paper_delta0), 0.0, 0.5);
 
-  // METHOD.md: the zenith of date expressed in ICRS is (22.434, 38.456) deg (its dUT1 and
-  // rounding unknown; ours is 22.4355, 5" east, about what dUT1 = -0.4 s moves it).
+  // docs/calibration-method.md: the zenith of date expressed in ICRS is (22.434, 38.456) deg (its
+  // dUT1 and rounding unknown; ours is 22.4355, 5" east, about what dUT1 = -0.4 s moves it).
   auto zenith_icrs = with_ut1.icrs_from_ned(Eigen::Vector3d(0, 0, -1));
   ASSERT_TRUE(zenith_icrs.ok());
   std::printf("zenith in ICRS: (%.4f, %.4f) deg\n", zenith_icrs->ra_rad / kRadPerDeg,
@@ -225,9 +225,9 @@ TEST(SeedEpoch, SiderealTimeAndZenithNextToThePaper) {
 
 // The paper's reference places are J2000 catalog positions used as if they were of date: the
 // shortcut direction is the J2000 (alpha, delta) put through the date's sidereal rotation.
-// Against the true observed places the 20 stars are off by 9.4' to 10' (METHOD.md says
-// "about 11'"): 12 years of general precession (50.3"/yr along the ecliptic) plus nutation and
-// annual aberration (up to 20.5").
+// Against the true observed places the 20 stars are off by 9.4' to 10' ("about 11'" in plain
+// RA, docs/calibration-method.md): 12 years of general precession (50.3"/yr along the ecliptic)
+// plus nutation and annual aberration (up to 20.5").
 TEST(SeedEpoch, TheJ2000ShortcutCostsAboutElevenArcminutes) {
   const double table[20][2] = {
       {24.21071, 38.45335}, {24.38359, 38.51619}, {22.54277, 38.58547}, {22.85963, 38.76712},

@@ -50,7 +50,7 @@ const CatalogStar* find_hip(std::span<const CatalogStar> stars, std::uint32_t hi
 // Sirius and Vega at star-data.md's checked values (6 decimals of a degree, so the comparison
 // allows the 1.8 mas of that rounding plus our 1 mas), with Hipparcos' proper motions and
 // parallaxes from hip_pm.dat and the Star1 records; the seed's nine HIP stars at its table's
-// J2000 places (5 decimals; METHOD.md: within 0.05" of Stellarium; 0.06" here).
+// J2000 places (5 decimals; docs/calibration-method.md: within 0.05" of Stellarium; 0.06" here).
 TEST(CatalogDecode, KnownStarsWhereHipparcosPutsThem) {
   const CatalogView view = default_catalog();
   struct Known {
@@ -110,7 +110,7 @@ TEST(CatalogBuild, DeterministicAndEveryHipStarWithinOneMas) {
   EXPECT_TRUE(image == default_catalog_image());
 
   EXPECT_EQ(report.stars_read, 4979u + 21806u + 150826u + 425807u);
-  // star-data.md: "about 592,000 distinct stars after removing repeated HIP entries".
+  // docs/star-data.md: about 592 000 distinct stars once repeated HIP numbers are merged.
   const std::size_t distinct = report.stars_read - report.hip_repeats_dropped;
   EXPECT_NEAR(static_cast<double>(distinct), 592000.0, 3000.0);
   std::printf(

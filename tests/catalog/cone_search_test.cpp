@@ -12,8 +12,9 @@
 namespace zenith::catalog::test {
 namespace {
 
-// METHOD.md, Tables 1-2: the reference alpha, delta (J2000, deg) of the seed's 20 stars, and
-// the HIP numbers the notes give for rows 2, 4, 5, 6, 8, 9, 10, 11, 12 (0: Tycho-2 only).
+// The seed paper's Tables 1-2 (docs/calibration-method.md): the reference alpha, delta (J2000, deg)
+// of the seed's 20 stars, and the HIP numbers the notes give for rows 2, 4, 5, 6, 8, 9, 10, 11, 12
+// (0: Tycho-2 only).
 struct SeedStar {
   double ra_deg, dec_deg;
   std::uint32_t hip;

@@ -1,5 +1,5 @@
 // Reader of the Stellarium 0.22 star files (stars_*.cat, hip_pm.dat), written from the format
-// description in ../shared/guides/star-data.md. Host code: errors are thrown as
+// description in docs/star-data.md. Host code: errors are thrown as
 // std::runtime_error with the file name.
 #pragma once
 
