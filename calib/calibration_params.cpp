@@ -11,7 +11,8 @@
 namespace zenith::calib {
 namespace {
 
-// Byte offsets of the version-1 layout (all little-endian).
+// Byte offsets of the layout (all little-endian); version 1 ends with the solved time and
+// leaves the rest zero up to the CRC.
 constexpr std::size_t kOffsetMagic = 0;
 constexpr std::size_t kOffsetVersion = 4;
 constexpr std::size_t kOffsetModel = 6;
@@ -23,8 +24,9 @@ constexpr std::size_t kOffsetInvalidReasons = 156;
 constexpr std::size_t kOffsetRms = 160;
 constexpr std::size_t kOffsetCornerSigma = 168;
 constexpr std::size_t kOffsetSolvedTime = 176;
+constexpr std::size_t kOffsetAxisRms = 184;  // version 2: RA, Dec (arcsec), x, y (px)
 constexpr std::size_t kOffsetCrc = kCalibrationRecordSize - 4;
-static_assert(kOffsetSolvedTime + 8 <= kOffsetCrc);
+static_assert(kOffsetAxisRms + 32 <= kOffsetCrc);
 
 void put_u64(std::span<std::byte> out, std::size_t offset, std::uint64_t value) {
   for (std::size_t i = 0; i < 8; ++i) out[offset + i] = std::byte((value >> (8 * i)) & 0xFFu);
@@ -67,14 +69,21 @@ CalibrationParams CalibrationParams::from_solution(const CalibrationSolution& so
   params.max_corner_sigma_px = solution.quality.max_corner_sigma_px;
   params.invalid_reasons = solution.quality.invalid_reasons;
   params.solved_unix_s = solved_unix_s;
+  const QualityReport& q = solution.quality;
+  params.axis_rms =
+      AxisResidualRms{q.d_alpha_arcsec.rms, q.d_delta_arcsec.rms, q.x_px.rms, q.y_px.rms};
   return params;
 }
 
 void CalibrationParams::serialise(std::span<std::byte, kCalibrationRecordSize> record) const {
   for (std::byte& b : record) b = std::byte{0};
   put_u32(record, kOffsetMagic, kCalibrationRecordMagic);
-  record[kOffsetVersion] = std::byte(kCalibrationRecordVersion & 0xFFu);
-  record[kOffsetVersion + 1] = std::byte(kCalibrationRecordVersion >> 8);
+  // Without per-axis RMS (parameters read from a version-1 record) the bytes are version 1's,
+  // so that nothing claims a measurement the record never had.
+  const std::uint16_t version =
+      axis_rms ? kCalibrationRecordVersion : kOldestCalibrationRecordVersion;
+  record[kOffsetVersion] = std::byte(version & 0xFFu);
+  record[kOffsetVersion + 1] = std::byte(version >> 8);
   record[kOffsetModel] = std::byte(static_cast<std::uint8_t>(model.model));
   ModelParams copy = model;
   const auto coefficients = coefficients_of(copy);
@@ -91,6 +100,12 @@ void CalibrationParams::serialise(std::span<std::byte, kCalibrationRecordSize> r
   put_f64(record, kOffsetRms, rms_px);
   put_f64(record, kOffsetCornerSigma, max_corner_sigma_px);
   put_u64(record, kOffsetSolvedTime, static_cast<std::uint64_t>(solved_unix_s));
+  if (axis_rms) {
+    put_f64(record, kOffsetAxisRms, axis_rms->ra_arcsec);
+    put_f64(record, kOffsetAxisRms + 8, axis_rms->dec_arcsec);
+    put_f64(record, kOffsetAxisRms + 16, axis_rms->x_px);
+    put_f64(record, kOffsetAxisRms + 24, axis_rms->y_px);
+  }
   put_u32(record, kOffsetCrc, crc32c(std::span<const std::byte>(record).first(kOffsetCrc)));
 }
 
@@ -102,7 +117,9 @@ Result<CalibrationParams, CalibError> CalibrationParams::parse(std::span<const s
   }
   const auto version = static_cast<std::uint16_t>(std::uint16_t(record[kOffsetVersion]) |
                                                   std::uint16_t(record[kOffsetVersion + 1]) << 8);
-  if (version != kCalibrationRecordVersion) return CalibError::kBadRecordVersion;
+  if (version < kOldestCalibrationRecordVersion || version > kCalibrationRecordVersion) {
+    return CalibError::kBadRecordVersion;
+  }
 
   CalibrationParams params;
   const auto model = static_cast<std::uint8_t>(record[kOffsetModel]);
@@ -131,6 +148,11 @@ Result<CalibrationParams, CalibError> CalibrationParams::parse(std::span<const s
   params.rms_px = get_f64(record, kOffsetRms);
   params.max_corner_sigma_px = get_f64(record, kOffsetCornerSigma);
   params.solved_unix_s = static_cast<std::int64_t>(get_u64(record, kOffsetSolvedTime));
+  if (version >= 2) {
+    params.axis_rms =
+        AxisResidualRms{get_f64(record, kOffsetAxisRms), get_f64(record, kOffsetAxisRms + 8),
+                        get_f64(record, kOffsetAxisRms + 16), get_f64(record, kOffsetAxisRms + 24)};
+  }
   return params;
 }
 

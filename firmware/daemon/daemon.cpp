@@ -13,7 +13,6 @@ namespace zenith::firmware::daemon {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kRadToArcsec = 180.0 / std::numbers::pi * 3600.0;
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr double kSecondsPerDay = 86400.0;
 
@@ -439,13 +438,14 @@ void Daemon::send_calibration_get() {
   summary.model = fourteen ? protocol::CalibrationModel::kFourteenParameter
                            : protocol::CalibrationModel::kSixParameter;
   summary.stars_used = params_.stars_used;
-  // The record keeps the radial RMS in px; per axis it is 1/sqrt(2) of it, in arcsec at the
-  // nominal plate scale.
-  const double focal_px =
-      0.5 * (params_.optics.focal_length_x_px() + params_.optics.focal_length_y_px());
-  const double rms_axis_arcsec = params_.rms_px / std::numbers::sqrt2 / focal_px * kRadToArcsec;
-  summary.rms_ra_arcsec = rms_axis_arcsec;
-  summary.rms_dec_arcsec = rms_axis_arcsec;
+  summary.rms_radial_px = params_.rms_px;
+  summary.per_axis_stored = params_.axis_rms.has_value();
+  if (params_.axis_rms) {
+    summary.rms_ra_arcsec = params_.axis_rms->ra_arcsec;
+    summary.rms_dec_arcsec = params_.axis_rms->dec_arcsec;
+    summary.rms_x_px = params_.axis_rms->x_px;
+    summary.rms_y_px = params_.axis_rms->y_px;
+  }
   const calib::ModelParams& m = params_.model;
   const double values[] = {m.a,   m.b,   m.c,   m.d,   m.e,   m.f,   m.k14,
                            m.k15, m.k16, m.k17, m.k24, m.k25, m.k26, m.k27};
@@ -657,9 +657,12 @@ void Daemon::load_active_calibration() {
   params_ = *parsed;
   calibrated_ = true;
   calibration_sequence_ = store_.active().sequence;
-  log_event("calibration %u loaded (%s, %u stars)", static_cast<unsigned>(calibration_sequence_),
+  log_event("calibration %u loaded (%s, %u stars)%s", static_cast<unsigned>(calibration_sequence_),
             store_.active().origin == store::CalibrationOrigin::kSelf ? "self" : "factory",
-            static_cast<unsigned>(params_.stars_used));
+            static_cast<unsigned>(params_.stars_used),
+            params_.axis_rms ? ""
+                             : "; a version-1 record: no per-axis residual RMS stored, CAL,GET "
+                               "leaves those fields empty");
 }
 
 calib::Optics Daemon::optics() const {

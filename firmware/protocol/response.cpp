@@ -176,9 +176,20 @@ SentenceResult format_cal_get(std::span<char> out, const CalibrationSummary& sum
   writer.add_unsigned(summary.sequence);
   writer.add_unsigned(static_cast<std::uint8_t>(summary.model));
   writer.add_unsigned(summary.stars_used);
-  writer.add_fixed(summary.rms_ra_arcsec, 2);
-  writer.add_fixed(summary.rms_dec_arcsec, 2);
+  // The per-axis fields as CAL,DONE wrote them, or empty: never derived from the radial RMS.
+  const auto add_per_axis = [&](double value, int decimals) {
+    if (summary.per_axis_stored) {
+      writer.add_fixed(value, decimals);
+    } else {
+      writer.add_empty();
+    }
+  };
+  add_per_axis(summary.rms_ra_arcsec, 2);
+  add_per_axis(summary.rms_dec_arcsec, 2);
   writer.add_unsigned(summary.parameter_count);
+  add_per_axis(summary.rms_x_px, 3);
+  add_per_axis(summary.rms_y_px, 3);
+  writer.add_fixed(summary.rms_radial_px, 3);
   return writer.finish();
 }
 

@@ -37,7 +37,9 @@ struct CalibrationProgress {
 SentenceResult format_cal_status(std::span<char> out, const CalibrationProgress& progress);
 
 // $PZEN,ACK,CAL.GET,<FACTORY|SELF>,<sequence>,<model>,<stars used>,<rms_ra_arcsec>,
-// <rms_dec_arcsec>,<parameter count>; the parameters follow as CAL,PARAM sentences.
+// <rms_dec_arcsec>,<parameter count>,<rms_x_px>,<rms_y_px>,<rms_radial_px>; the parameters
+// follow as CAL,PARAM sentences. The per-axis fields (RA, Dec, x, y) are empty when the record
+// does not store them (version 1).
 struct CalibrationSummary {
   CalibrationKind kind = CalibrationKind::kFactory;
   std::uint32_t sequence = 0;
@@ -46,6 +48,10 @@ struct CalibrationSummary {
   double rms_ra_arcsec = 0.0;
   double rms_dec_arcsec = 0.0;
   std::uint32_t parameter_count = 0;
+  double rms_x_px = 0.0;
+  double rms_y_px = 0.0;
+  double rms_radial_px = 0.0;
+  bool per_axis_stored = true;  // false: rms_ra/dec_arcsec and rms_x/y_px are not known
 };
 SentenceResult format_cal_get(std::span<char> out, const CalibrationSummary& summary);
 

@@ -8,11 +8,13 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include "calib/calibration.h"
 #include "calib/crc32c.h"
 #include "calib/projection.h"
 #include "tests/calib/synthetic_sky.h"
+#include "tests/calib/version_one_record.h"
 
 namespace zenith::calib {
 namespace {
@@ -31,7 +33,12 @@ CalibrationParams example_params() {
   p.max_corner_sigma_px = 0.043;
   p.invalid_reasons = static_cast<std::uint32_t>(InvalidReason::kCornerUncertain);
   p.solved_unix_s = 1323863619;
+  p.axis_rms = AxisResidualRms{0.93, 0.74, 0.071, 0.058};
   return p;
+}
+
+std::uint16_t version_of(std::span<const std::byte> record) {
+  return static_cast<std::uint16_t>(std::uint16_t(record[4]) | std::uint16_t(record[5]) << 8);
 }
 
 TEST(CalibrationParams, RoundTripsThroughTheRecord) {
@@ -41,8 +48,46 @@ TEST(CalibrationParams, RoundTripsThroughTheRecord) {
   const auto parsed = CalibrationParams::parse(record);
   ASSERT_TRUE(parsed.ok()) << to_string(parsed.error());
   EXPECT_EQ(*parsed, params);
+  ASSERT_TRUE(parsed->axis_rms.has_value());
+  EXPECT_EQ(parsed->axis_rms->ra_arcsec, 0.93);
+  EXPECT_EQ(parsed->axis_rms->y_px, 0.058);
   // The layout is little-endian with the magic "ZCAL" first.
   EXPECT_EQ(std::memcmp(record.data(), "ZCAL", 4), 0);
+  EXPECT_EQ(version_of(record), 2);
+}
+
+TEST(CalibrationParams, ReadsAVersionOneRecordWithoutPerAxisRms) {
+  // Bytes the version-1 firmware wrote (a real factory calibration, 14 parameters).
+  const std::vector<std::byte> v1 = testing::version_one_record();
+  ASSERT_EQ(v1.size(), kCalibrationRecordSize);
+  ASSERT_EQ(version_of(v1), 1);
+  const auto parsed = CalibrationParams::parse(v1);
+  ASSERT_TRUE(parsed.ok()) << to_string(parsed.error());
+  EXPECT_FALSE(parsed->axis_rms.has_value()) << "a version-1 record has no per-axis RMS";
+  EXPECT_EQ(parsed->model.model, CalibrationModel::kFourteenParameter);
+  EXPECT_EQ(parsed->stars_used, 242u);
+  EXPECT_GT(parsed->rms_px, 0.0);
+  EXPECT_LT(parsed->rms_px, 0.3);  // the verdict's limit: it was a valid calibration
+  EXPECT_EQ(parsed->invalid_reasons, 0u);
+  // Written again it is the same version-1 record, byte for byte: nothing is made up.
+  std::array<std::byte, kCalibrationRecordSize> again{};
+  parsed->serialise(again);
+  EXPECT_TRUE(std::equal(again.begin(), again.end(), v1.begin()));
+}
+
+TEST(CalibrationParams, WritesVersionOneWhenThePerAxisRmsIsNotKnown) {
+  CalibrationParams params = example_params();
+  params.axis_rms.reset();
+  std::array<std::byte, kCalibrationRecordSize> record{};
+  params.serialise(record);
+  EXPECT_EQ(version_of(record), 1);
+  for (std::size_t i = 184; i < kCalibrationRecordSize - 4; ++i) {
+    EXPECT_EQ(record[i], std::byte{0}) << i;
+  }
+  const auto parsed = CalibrationParams::parse(record);
+  ASSERT_TRUE(parsed.ok());
+  EXPECT_EQ(*parsed, params);
+  EXPECT_FALSE(parsed->axis_rms.has_value());
 }
 
 TEST(CalibrationParams, RejectsDamagedRecords) {
@@ -75,10 +120,12 @@ void reseal(std::array<std::byte, kCalibrationRecordSize>& record) {
 TEST(CalibrationParams, RejectsOtherVersionsAndBadContent) {
   std::array<std::byte, kCalibrationRecordSize> record{};
   example_params().serialise(record);
-  auto version = record;
-  version[4] = std::byte{2};
-  reseal(version);
-  EXPECT_EQ(CalibrationParams::parse(version).error(), CalibError::kBadRecordVersion);
+  for (const std::byte v : {std::byte{0}, std::byte{3}}) {
+    auto version = record;
+    version[4] = v;
+    reseal(version);
+    EXPECT_EQ(CalibrationParams::parse(version).error(), CalibError::kBadRecordVersion);
+  }
   auto model = record;
   model[6] = std::byte{7};
   reseal(model);
@@ -114,6 +161,12 @@ TEST(CalibrationParams, AppliesTheSolutionToCentroids) {
   ASSERT_TRUE(params.ok());
   EXPECT_EQ(params->stars_used, 200u);
   EXPECT_EQ(params->model, solution->params);
+  // The per-axis RMS is the solution's own (what CAL,DONE sends), not one derived from rms_px.
+  ASSERT_TRUE(params->axis_rms.has_value());
+  const QualityReport& q = solution->quality;
+  EXPECT_EQ(*params->axis_rms,
+            (AxisResidualRms{q.d_alpha_arcsec.rms, q.d_delta_arcsec.rms, q.x_px.rms, q.y_px.rms}));
+  EXPECT_GT(params->axis_rms->x_px, 0.0);
 
   for (const Eigen::Vector2d& m : {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(-300.0, 250.0),
                                    Eigen::Vector2d(383.5, -287.5)}) {
