@@ -7,7 +7,11 @@ root=$1
 status=0
 check() {
   local module=$1 allowed=$2
-  [ -d "$root/$module" ] || return 0
+  # The layout is fixed: a module folder that is not there is a failure, not a pass.
+  if [ ! -d "$root/$module" ]; then
+    echo "FAIL $module/: no such module folder under $root"; status=1
+    return 0
+  fi
   while IFS= read -r line; do
     file=${line%%:*}
     inc=$(sed -E 's/.*#include "([^/"]+)\/.*/\1/' <<<"$line")

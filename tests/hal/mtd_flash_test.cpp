@@ -192,8 +192,7 @@ TEST_F(MtdFlashSeamTest, RejectsBadRequestsWithoutSystemCalls) {
   EXPECT_EQ(read_only.program(0, four), HalError::kPermission);
 }
 
-// Against the real interface: the first MTD character device, read only (never erased). A
-// scratch device may be named in ZENITH_MTD_SCRATCH to also test erase and program on it.
+// Against the real interface: the first MTD character device, read only (never erased).
 TEST(MtdFlashDevice, ReadsGeometryAndFirstBlock) {
   glob_t found{};
   const bool any = ::glob("/dev/mtd[0-9]*", 0, nullptr, &found) == 0;
@@ -215,9 +214,15 @@ TEST(MtdFlashDevice, ReadsGeometryAndFirstBlock) {
   ASSERT_GT(flash.erase_block_bytes(), 0u);
   std::vector<std::byte> block(flash.erase_block_bytes());
   EXPECT_EQ(flash.read(0, block), HalError::kNone);
+}
 
+// Erase and program need a device that may be overwritten: only the one a person names.
+TEST(MtdFlashDevice, ErasesAndProgramsTheScratchDevice) {
   const char* scratch = std::getenv("ZENITH_MTD_SCRATCH");
-  if (scratch == nullptr) return;
+  if (scratch == nullptr) {
+    GTEST_SKIP() << "ZENITH_MTD_SCRATCH is not set (name an MTD device that may be erased, e.g. "
+                    "/dev/mtd3, to test erase and program)";
+  }
   MtdFlash writable;
   ASSERT_EQ(writable.open(scratch), HalError::kNone);
   ASSERT_EQ(writable.erase(0, writable.erase_block_bytes()), HalError::kNone);
