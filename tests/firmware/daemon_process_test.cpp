@@ -6,12 +6,14 @@
 // the loop cleanly. Recorded frames replay with their own times.
 #include <fcntl.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -38,23 +40,6 @@ struct ProcessResult {
   std::string err;
 };
 
-// The command that starts zenithd: the emulator first in cross builds.
-std::vector<std::string> zenithd_command() {
-  std::vector<std::string> command;
-  // The emulator's words, separated by '|' (CMake's list separator ';' cannot pass through a
-  // compile definition).
-  const std::string emulator = ZENITHD_EMULATOR;
-  std::size_t start = 0;
-  while (start < emulator.size()) {
-    const std::size_t end = emulator.find('|', start);
-    command.push_back(emulator.substr(start, end - start));
-    if (end == std::string::npos) break;
-    start = end + 1;
-  }
-  command.emplace_back(ZENITHD_PATH);
-  return command;
-}
-
 // One $PZEN,ATT (its fields) against the truth: a base attitude (status 0) with calibration
 // `sequence`, within 3 sigma of the pipeline issue's 1" (pitch, roll) and 15" (heading); the
 // output's 4 decimals of a degree add 0.2" of rounding.
@@ -73,17 +58,8 @@ void expect_base_attitude(const std::vector<std::string>& a, std::uint32_t seque
   EXPECT_LT(std::abs(dh), 45.0);
 }
 
-// Under qemu-user a forked copy of this (emulated) test binary spins instead of exec'ing the
-// emulator with zenithd (seen on the aarch64 build), so the process-level tests run on the host
-// only; under qemu the daemon's logic is tested in process (daemon_test.cpp, daemon_heap_tests).
-bool cross_built() { return !std::string_view(ZENITHD_EMULATOR).empty(); }
-
 class DaemonProcessTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    if (cross_built()) GTEST_SKIP() << "process tests do not run under qemu-user";
-  }
-
   static void SetUpTestSuite() {
     dir_ = std::filesystem::temp_directory_path() / ("zenithd_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
@@ -101,20 +77,24 @@ class DaemonProcessTest : public ::testing::Test {
     }
     std::vector<std::string> command = zenithd_command();
     command.insert(command.end(), args.begin(), args.end());
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      const int in = ::open(path(name + ".in").c_str(), O_RDONLY);
-      const int out = ::open(path(name + ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = ::open(path(name + ".err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(in, STDIN_FILENO);
-      ::dup2(out, STDOUT_FILENO);
-      ::dup2(err, STDERR_FILENO);
-      std::vector<char*> argv;
-      for (std::string& a : command) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execvp(argv[0], argv.data());
-      ::_exit(127);
-    }
+    // posix_spawn, not fork: under qemu-user (the cross builds' tests) a forked child of the
+    // emulated test binary spins before it reaches exec; a spawned one starts the emulator with
+    // zenithd (CMAKE_CROSSCOMPILING_EMULATOR, see zenithd_command).
+    posix_spawn_file_actions_t files;
+    ::posix_spawn_file_actions_init(&files);
+    ::posix_spawn_file_actions_addopen(&files, STDIN_FILENO, path(name + ".in").c_str(), O_RDONLY,
+                                       0);
+    ::posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, path(name + ".out").c_str(),
+                                       O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::posix_spawn_file_actions_addopen(&files, STDERR_FILENO, path(name + ".err").c_str(),
+                                       O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<char*> argv;
+    for (std::string& a : command) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = -1;
+    const int spawned = ::posix_spawnp(&pid, argv[0], &files, nullptr, argv.data(), environ);
+    ::posix_spawn_file_actions_destroy(&files);
+    EXPECT_EQ(spawned, 0) << "cannot start " << argv[0] << ": " << std::strerror(spawned);
     return pid;
   }
 
@@ -151,7 +131,6 @@ class FactoryCalibrated : public DaemonProcessTest {
  protected:
   static void SetUpTestSuite() {
     DaemonProcessTest::SetUpTestSuite();
-    if (cross_built()) return;
     flash_ = path("factory.flash");
     const ProcessResult set =
         run({"--flash", "file:" + flash_, "--set-maintenance-code", kCode}, "", "set_code");

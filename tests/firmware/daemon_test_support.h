@@ -65,6 +65,23 @@ inline std::string sim_camera(const std::string& utc, int frames, double interva
   return s.str();
 }
 
+// The command that starts the built zenithd: the emulator's words first in cross builds
+// (CMAKE_CROSSCOMPILING_EMULATOR, separated by '|': CMake's list separator ';' cannot pass
+// through a compile definition).
+inline std::vector<std::string> zenithd_command() {
+  std::vector<std::string> command;
+  const std::string emulator = ZENITHD_EMULATOR;
+  std::size_t start = 0;
+  while (start < emulator.size()) {
+    const std::size_t end = emulator.find('|', start);
+    command.push_back(emulator.substr(start, end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  command.emplace_back(ZENITHD_PATH);
+  return command;
+}
+
 // hhmmss.sss of seconds of the day.
 inline std::string time_of_day(double seconds_of_day) {
   const int ms = static_cast<int>(std::lround(seconds_of_day * 1000.0)) % 86'400'000;
