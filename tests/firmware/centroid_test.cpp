@@ -303,10 +303,17 @@ TEST(Centroid, ReportsCentredCoordinatesAndSnr) {
   EXPECT_NEAR(c.row_px, 80.7, 0.06);
   // Flux in ADU (gain 2); the 7x7+ aperture misses < 1% of a sigma-1 PSF; noise ~1%.
   EXPECT_NEAR(c.flux_adu, flux / 2.0, 0.05 * flux / 2.0);
-  // The reported SNR uses a box aperture, larger than the noise-equivalent area of the truth SNR:
-  // it is lower, but of the same order.
-  EXPECT_GT(c.snr, 50.0f);
-  EXPECT_LT(c.snr, 110.0f);
+  // The reported SNR is F / sqrt(F + n N) over the box aperture of n pixels (centroid.h), the
+  // truth's over the noise-equivalent area 4 pi (1 + 1/12) = 13.6 px; here F = 12 806 e- (SNR 100)
+  // and N = 200 + 8^2 = 264 e-^2 per pixel. The box: the 3x3 binomial smoothing (variance 0.5,
+  // noise x 0.375) gives a peak of F / (2 pi 1.583) = 1287 e- against a threshold of
+  // 5 x 0.375 x 16.2 = 30.5 e-, crossed 3.44 px from the centre: 7 x 7 pixels about (100.3, 80.7),
+  // 8 where noise lifts the next pixel (2 sigma below the threshold), grown by 2 on each side:
+  // n = 121 to 144, so F / sqrt(F + n N) = 60.5 to 56.8. The measured flux scatters by
+  // sqrt(F + n N) (1 in SNR) and the tile's noise estimate by ~1%: 4 sigma of both about that.
+  std::printf("reported SNR %.2f for a true 100\n", static_cast<double>(c.snr));
+  EXPECT_GT(c.snr, 52.0f);
+  EXPECT_LT(c.snr, 65.0f);
   EXPECT_NEAR(result.median_background_adu, 300.0 + 100.0, 1.0);
   EXPECT_NEAR(result.median_noise_adu, std::sqrt(200.0 + 64.0) / 2.0, 0.5);
   EXPECT_EQ(c.flags, 0);

@@ -133,9 +133,13 @@ class LostInSpaceDaemon : public ::testing::Test {
 };
 
 // One uncalibrated $PZEN,ATT (status 1: the camera through the nominal mounting, here the
-// base's) against the truth. The truth camera's focal length is not the nominal one and there
-// is no calibration: a scale error, which does not turn the fit; the tolerances are a few
-// times the attitude's sigma (heading 15", pitch and roll 1-2" with 30-100 stars).
+// base's) against the truth. Heading: 3 sigma of its 15" (mostly the rotation about the
+// boresight, which a scale error does not turn). Pitch and roll are not held to their noise
+// (1-2" at 1 sigma, 0.3" for the 100-135 stars these frames give): the truth camera's focal
+// length is 0.6% long and nothing calibrates it, so the fit moves the boresight by 0.6% of the
+// offset of the matched stars' centroid from it, set by where the stars fall, not by noise
+// (aarch64: up to 5.4", i.e. a 0.25 deg offset). 10" bounds that offset to 0.46 deg, a fifth of
+// the field; the calibrated process tests hold pitch and roll to 3.5".
 void expect_attitude(const std::vector<std::string>& a, double heading_deg, double pitch_deg,
                      double roll_deg) {
   ASSERT_EQ(a.size(), 12u);
@@ -145,7 +149,7 @@ void expect_attitude(const std::vector<std::string>& a, double heading_deg, doub
   const double dr = (std::stod(a[5]) - roll_deg) * 3600.0;
   std::printf("ATT %s: %s stars, error heading %.1f\" pitch %.1f\" roll %.1f\"\n", a[2].c_str(),
               a[9].c_str(), dh, dp, dr);
-  EXPECT_LT(std::abs(dh), 60.0);
+  EXPECT_LT(std::abs(dh), 45.0);
   EXPECT_LT(std::abs(dp), 10.0);
   EXPECT_LT(std::abs(dr), 10.0);
 }
@@ -187,20 +191,19 @@ TEST_F(LostInSpaceDaemon, WithoutTheDatabaseTheSameFramesHaveNoAttitudeAndALevel
 // start-up); a catalog folder without one is said too and the daemon runs as before; an
 // explicit --patterns that cannot be used is a start-up failure (exit 3).
 TEST(LostInSpaceZenithd, SaysAtStartUpWhetherLostInSpaceIsOn) {
-  if (!std::string_view(ZENITHD_EMULATOR).empty()) {
-    GTEST_SKIP() << "process tests run on the host only (daemon_process_test.cpp)";
-  }
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("lis_zenithd_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir / "bare");
   std::filesystem::create_symlink(ZENITH_CATALOG_FILE, dir / "bare" / "stars.zcat");
   const auto zenithd = [&](const std::string& catalog, const std::string& extra,
                            const std::string& name) {
-    const std::string command =
-        std::string(ZENITHD_PATH) + " --camera sim:" + kSky + ",heading=150,pitch=12,roll=-9" +
-        " --serial stdio --flash file:" + (dir / (name + ".flash")).string() + " --catalog " +
-        catalog + extra + " < /dev/null > " + (dir / (name + ".out")).string() + " 2> " +
-        (dir / (name + ".err")).string();
+    // Through the shell (its redirections); in cross builds the emulator runs zenithd.
+    std::string command;
+    for (const std::string& word : zenithd_command()) command += word + " ";
+    command += "--camera sim:" + kSky + ",heading=150,pitch=12,roll=-9" +
+               " --serial stdio --flash file:" + (dir / (name + ".flash")).string() +
+               " --catalog " + catalog + extra + " < /dev/null > " +
+               (dir / (name + ".out")).string() + " 2> " + (dir / (name + ".err")).string();
     const int status = std::system(command.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   };
