@@ -206,8 +206,10 @@ AttitudeFit StarIdentifier::refine(Matches& matches, double focal_scale, double 
 bool StarIdentifier::finish(const AttitudeFit& coarse, std::size_t hypotheses,
                             IdentificationMode mode, Identification& out) {
   if (work_.size() < config_.min_matches) return false;
+  // A calibrated camera's tolerance may be below the minimum: it then bounds the minimum too.
   const double tolerance_px = std::clamp(kFinalToleranceRms * coarse.residual_rms_px,
-                                         kMinFinalTolerancePx, config_.match_tolerance_px);
+                                         std::min(kMinFinalTolerancePx, config_.match_tolerance_px),
+                                         config_.match_tolerance_px);
   match_all(coarse.r_cam_from_cat, coarse.focal_scale, tolerance_px, work_);
   if (work_.size() < config_.min_matches) return false;
   const AttitudeFit fit =

@@ -56,6 +56,8 @@ class StarIdentifier {
   explicit StarIdentifier(const IdentifierConfig& config) : config_(config) {}
 
   const IdentifierConfig& config() const { return config_; }
+  // A new configuration for the next solves (e.g. the match tolerance of a calibrated camera).
+  void set_config(const IdentifierConfig& config) { config_ = config; }
 
   // Radius of the cone the caller should search around the prior for candidates: the prior's
   // radius plus the field's half diagonal at the shortest focal length, plus the tolerance.

@@ -1,1 +1,1 @@
-target_sources(zenith_firmware PRIVATE attitude_estimate.cpp)
+target_sources(zenith_firmware PRIVATE attitude_estimate.cpp consistency_gate.cpp)

@@ -8,6 +8,7 @@ void CalibrationSession::begin(protocol::CalibrationKind kind,
   request_ = request;
   last_taken_utc_ns_ = 0;
   stars_.clear();
+  snr_.clear();
   frames_.clear();
 }
 
@@ -31,6 +32,7 @@ FrameTake CalibrationSession::offer(const FrameStars& stars, const Eigen::Matrix
     s.dir_ned = m.dir_ned;
     // A full star list keeps the part of this frame that fits.
     if (!stars_.push_back(s)) break;
+    (void)snr_.push_back(m.snr);  // same capacity as stars_
   }
   last_taken_utc_ns_ = utc_unix_ns;
   return FrameTake::kTaken;

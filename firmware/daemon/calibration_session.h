@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <span>
 
 #include "calib/calibration.h"
 #include "calib/fixed_vector.h"
@@ -49,11 +50,17 @@ class CalibrationSession {
 
   protocol::CalibrationProgress progress() const;
 
+  // The stars taken so far, the SNR of each, and the frames (for the per-frame gate).
+  std::span<const calib::StarObservation> stars() const { return stars_.span(); }
+  std::span<const float> snr() const { return snr_.span(); }
+  std::size_t frame_count() const { return frames_.size(); }
+
  private:
   protocol::CalibrationKind kind_ = protocol::CalibrationKind::kNone;
   protocol::CalibrationRequest request_;
   std::int64_t last_taken_utc_ns_ = 0;
   FixedVector<calib::StarObservation, calib::kMaxCalibrationStars> stars_;
+  FixedVector<float, calib::kMaxCalibrationStars> snr_;
   FixedVector<calib::FrameObservation, calib::kMaxCalibrationFrames> frames_;
 };
 

@@ -514,7 +514,16 @@ void Daemon::process_frame(const hal::FrameView& frame) {
   deadline_.at_monotonic_ns = 0;
   context.lost_in_space_deadline = {&Deadline::expired, &deadline_};
 
+  // A stored calibration tightens identification to its residual scale; a calibration run
+  // identifies with the nominal optics (the stored calibration may be what is being replaced).
+  pipeline_.set_identification_calibration(calibrated_ && !session_.active() ? &params_ : nullptr);
   const auto processed = pipeline_.process(frame, context, stars_);
+  if (!processed.ok() && processed.error() == PipelineError::kIdentificationConflict) {
+    out.status = protocol::AttitudeStatus::kRefused;
+    ++counters_.attitudes_refused;
+    if (!refusing_) log_event("attitude refused: %s", to_string(processed.error()));
+    refusing_ = true;
+  }
   if (!processed.ok()) {
     ++counters_.identification_failures;
     ++consecutive_identification_failures_;
@@ -551,6 +560,19 @@ void Daemon::process_frame(const hal::FrameView& frame) {
     out.status = calibrated_ ? protocol::AttitudeStatus::kBase : protocol::AttitudeStatus::kCamera;
     ++counters_.attitudes;
     if (!session_.active()) state_ = DaemonState::kTracking;
+    refusing_ = false;
+  } else if (attitude.error() == PipelineError::kInconsistentResiduals) {
+    out.status = protocol::AttitudeStatus::kRefused;
+    out.stars = static_cast<std::uint32_t>(stars_.stars.size());
+    ++counters_.attitudes_refused;
+    // Every frame says status 4; the log says why once per run of refused frames.
+    if (!refusing_) {
+      pipeline_.consistency_reason(refusal_reason_);
+      log_event("attitude refused: %s", refusal_reason_.data());
+    }
+    refusing_ = true;
+    // The identification that gave it is not tracked on.
+    pipeline_.reset_tracking();
   }
   if (output_due(utc_ns)) report(out);
   if (session_.active()) feed_calibration(utc_ns, out.utc_seconds_of_day);
@@ -611,6 +633,21 @@ void Daemon::finish_calibration(std::int64_t utc_unix_ns) {
   }
   const calib::CalibrationParams params =
       calib::CalibrationParams::from_solution(solution_, optics(), utc_unix_ns / kNsPerS);
+  // Each frame must fit the calibration it made, as a frame of attitude must (the gate).
+  const CalibrationFramesTest frames_test =
+      test_calibration_frames(session_.stars(), session_.snr(), session_.frame_count(), params,
+                              config_.pipeline, calibration_pairs_, calibration_residuals_);
+  if (!frames_test.consistent) {
+    format_consistency_reason(frames_test.test, true, refusal_reason_);
+    log_event("calibration frame %u: %s", static_cast<unsigned>(frames_test.failed_frame),
+              refusal_reason_.data());
+    std::snprintf(reason_.data(), reason_.size(), "frame %u inconsistent: %.1f\" RMS vs %.1f\"",
+                  static_cast<unsigned>(frames_test.failed_frame),
+                  frames_test.test.residual_rms_rad * kRadToArcsec,
+                  frames_test.test.expected_rms_rad * kRadToArcsec);
+    calibration_failed(stars_used, q.d_alpha_arcsec.rms, q.d_delta_arcsec.rms, reason_.data());
+    return;
+  }
   std::span<std::byte, calib::kCalibrationRecordSize> record{record_.data(),
                                                              calib::kCalibrationRecordSize};
   params.serialise(record);

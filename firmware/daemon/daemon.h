@@ -63,6 +63,7 @@ struct DaemonCounters {
   std::uint64_t calibrations_stored = 0;
   std::uint64_t calibrations_failed = 0;  // invalid, failed to solve or store, or aborted
   std::uint64_t lost_in_space = 0;        // frames identified lost in space (no prior)
+  std::uint64_t attitudes_refused = 0;    // attitudes refused by the integrity tests (status 4)
 };
 
 struct DaemonConfig {
@@ -194,6 +195,10 @@ class Daemon {
   std::array<char, protocol::kMaxSentenceChars + 1> out_{};
   std::array<std::byte, store::kMaxCalibrationRecordBytes> record_{};
   std::array<char, 64> reason_{};
+  std::array<char, 192> refusal_reason_{};  // the log line of an attitude refused
+  bool refusing_ = false;                   // the previous frame's attitude was refused
+  std::array<StarPair, kMaxStars> calibration_pairs_{};  // the per-frame gate of a calibration
+  std::array<double, kMaxStars> calibration_residuals_{};
 };
 
 }  // namespace zenith::firmware::daemon

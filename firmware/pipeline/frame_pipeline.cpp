@@ -1,7 +1,9 @@
 #include "firmware/pipeline/frame_pipeline.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace zenith::firmware {
 
@@ -19,6 +21,10 @@ const char* to_string(PipelineError error) {
       return "the matched stars do not determine an attitude";
     case PipelineError::kNoPatternDatabase:
       return "no pattern database: lost-in-space identification is not available";
+    case PipelineError::kInconsistentResiduals:
+      return "the attitude's residuals are inconsistent with the error model";
+    case PipelineError::kIdentificationConflict:
+      return "identification around the prior and lost in space disagree: the frame is refused";
   }
   return "unknown pipeline error";
 }
@@ -105,7 +111,11 @@ Result<std::size_t, PipelineError> FramePipeline::detect(const hal::FrameView& f
     const Centroid& c = centroids_.stars[i];
     if (c.flags & (kFlagSaturated | kFlagBorder | kFlagElongated)) continue;
     detection_centroid_[detection_count] = static_cast<std::uint16_t>(i);
-    detections_[detection_count++] = {c.x_px, c.y_px, c.flux_adu};
+    Eigen::Vector2d xy(c.x_px, c.y_px);
+    if (identification_calibration_ != nullptr) {
+      xy = identification_calibration_->reference_from_measured(xy);
+    }
+    detections_[detection_count++] = {xy.x(), xy.y(), c.flux_adu};
   }
   return detection_count;
 }
@@ -229,31 +239,42 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
   out.identification_rms_px = identification_.residual_rms_px;
 
   for (const catalog::StarMatch& match : identification_.matches) {
-    const catalog::Detection& d = detections_[match.detection];
+    const Centroid& c = centroids_.stars[detection_centroid_[match.detection]];
     const catalog::CatalogCandidate& candidate = candidates_[match.candidate];
     MatchedStar star;
     star.catalog_id = candidate.catalog_id;
     star.vmag = candidate.vmag;
-    star.snr = centroids_.stars[detection_centroid_[match.detection]].snr;
-    star.measured_px = Eigen::Vector2d(d.x_px, d.y_px);
+    star.snr = c.snr;
+    star.measured_px = Eigen::Vector2d(c.x_px, c.y_px);
     star.dir_ned = candidate.dir_cat;
     if (!out.stars.push_back(star)) break;
+  }
+  // A prior identification is as good as its bound; a second, independent one (lost in space,
+  // no prior) must not contradict it. It only runs on cold starts: tracking follows.
+  if (identified_by == IdentifiedBy::kPrior && lost_in_space_) {
+    const Eigen::Matrix3d r_prior = identification_.r_cam_from_cat;
+    if (identify_lost_in_space(*count, context)) {
+      const Eigen::AngleAxisd difference(identification_.r_cam_from_cat * r_prior.transpose());
+      if (std::abs(difference.angle()) > kIdentificationConflictRad) {
+        tracking_ = false;
+        out.stars.clear();
+        return PipelineError::kIdentificationConflict;
+      }
+    }
   }
   return Status<PipelineError>::success();
 }
 
+double FramePipeline::focal_px() const {
+  return 0.5 * (config_.optics.focal_length_x_px() + config_.optics.focal_length_y_px());
+}
+
 double FramePipeline::sigma_rad(float snr) const {
-  const double focal_px =
-      0.5 * (config_.optics.focal_length_x_px() + config_.optics.focal_length_y_px());
-  const double sigma_px =
-      std::max(config_.centroid_floor_px, config_.psf_sigma_px / std::max(1.0, double{snr}));
-  return sigma_px / focal_px;
+  return centroid_sigma_px(config_, snr) / focal_px();
 }
 
 double FramePipeline::outlier_floor_rad() const {
-  const double focal_px =
-      0.5 * (config_.optics.focal_length_x_px() + config_.optics.focal_length_y_px());
-  return config_.attitude_outlier_floor_px / focal_px;
+  return config_.attitude_outlier_floor_px / focal_px();
 }
 
 Result<AttitudeEstimate, PipelineError> FramePipeline::attitude(
@@ -262,10 +283,91 @@ Result<AttitudeEstimate, PipelineError> FramePipeline::attitude(
   for (const MatchedStar& s : stars.stars) {
     pairs_[n++] = {calibration.base_from_measured(s.measured_px), s.dir_ned, sigma_rad(s.snr)};
   }
+  return gated_attitude(n, calibration);
+}
+
+Result<AttitudeEstimate, PipelineError> FramePipeline::gated_attitude(
+    std::size_t n, const calib::CalibrationParams& calibration) {
   const auto estimate = estimate_attitude_rejecting_outliers(
       {pairs_.data(), n}, outlier_floor_rad(), residual_scratch_);
   if (!estimate.ok()) return PipelineError::kAttitude;
+  // A calibration record (it has stars) brings its own residual scale, radial RMS -> per axis;
+  // the nominal mounting has the configured one.
+  consistency_calibrated_ = calibration.stars_used > 0;
+  const double model_sigma_px = consistency_calibrated_ ? calibration.rms_px / std::numbers::sqrt2
+                                                        : config_.uncalibrated_model_sigma_px;
+  // The stars of the fit: the outlier screen moved them to the front.
+  const auto tested = test_consistency({pairs_.data(), estimate->stars}, estimate->r_base_from_ned,
+                                       model_sigma_px / focal_px());
+  if (!tested.ok()) return PipelineError::kAttitude;
+  consistency_ = *tested;
+  if (!consistency_.consistent()) return PipelineError::kInconsistentResiduals;
   return *estimate;
+}
+
+std::size_t format_consistency_reason(const ConsistencyTest& test, bool calibrated,
+                                      std::span<char> text) {
+  if (text.empty()) return 0;
+  constexpr double kArcsecPerRad = 180.0 * 3600.0 / std::numbers::pi;
+  const int written = std::snprintf(
+      text.data(), text.size(),
+      "residuals inconsistent with the %s: %.1f\" RMS against %.1f\" expected (chi-square %.0f "
+      "> %.0f for %d degrees of freedom)",
+      calibrated ? "calibration" : "nominal mounting", test.residual_rms_rad * kArcsecPerRad,
+      test.expected_rms_rad * kArcsecPerRad, test.chi2, test.threshold, test.dof);
+  return written < 0 ? 0 : std::min(static_cast<std::size_t>(written), text.size() - 1);
+}
+
+std::size_t FramePipeline::consistency_reason(std::span<char> text) const {
+  return format_consistency_reason(consistency_, consistency_calibrated_, text);
+}
+
+double centroid_sigma_px(const PipelineConfig& config, float snr) {
+  return std::max(config.centroid_floor_px, config.psf_sigma_px / std::max(1.0, double{snr}));
+}
+
+CalibrationFramesTest test_calibration_frames(std::span<const calib::StarObservation> stars,
+                                              std::span<const float> snr, std::size_t frame_count,
+                                              const calib::CalibrationParams& calibration,
+                                              const PipelineConfig& config,
+                                              std::span<StarPair> pairs_scratch,
+                                              std::span<double> residual_scratch) {
+  const double focal_px =
+      0.5 * (config.optics.focal_length_x_px() + config.optics.focal_length_y_px());
+  const double model_sigma_rad = calibration.rms_px / std::numbers::sqrt2 / focal_px;
+  CalibrationFramesTest out;
+  for (std::size_t frame = 0; frame < frame_count; ++frame) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < stars.size() && n < pairs_scratch.size(); ++i) {
+      if (stars[i].frame_index != frame) continue;
+      pairs_scratch[n++] = {calibration.base_from_measured(stars[i].measured_px),
+                            stars[i].dir_ned.normalized(),
+                            centroid_sigma_px(config, i < snr.size() ? snr[i] : 1.0f) / focal_px};
+    }
+    const auto fit = estimate_attitude_rejecting_outliers(
+        pairs_scratch.first(n), config.attitude_outlier_floor_px / focal_px, residual_scratch);
+    if (!fit.ok()) continue;  // a frame with too few stars says nothing either way
+    const auto tested =
+        test_consistency(pairs_scratch.first(fit->stars), fit->r_base_from_ned, model_sigma_rad);
+    if (tested.ok() && !tested->consistent()) {
+      out.consistent = false;
+      out.failed_frame = frame;
+      out.test = *tested;
+      return out;
+    }
+  }
+  return out;
+}
+
+void FramePipeline::set_identification_calibration(const calib::CalibrationParams* calibration) {
+  identification_calibration_ = calibration;
+  catalog::IdentifierConfig identifier = config_.identifier;
+  if (calibration != nullptr && calibration->stars_used > 0) {
+    identifier.match_tolerance_px = std::clamp(
+        config_.calibrated_match_tolerance_rms * calibration->rms_px,
+        config_.min_calibrated_match_tolerance_px, config_.identifier.match_tolerance_px);
+  }
+  identifier_.set_config(identifier);
 }
 
 Status<PipelineError> FramePipeline::lost_in_space_stars(
@@ -289,12 +391,12 @@ Status<PipelineError> FramePipeline::lost_in_space_stars(
       astrometry_error_ = place.error();
       return PipelineError::kAstrometry;
     }
-    const catalog::Detection& d = detections_[match.detection];
+    const Centroid& c = centroids_.stars[detection_centroid_[match.detection]];
     MatchedStar s;
     s.catalog_id = match.catalog_id;
     s.vmag = static_cast<float>(star->vmag);
-    s.snr = centroids_.stars[detection_centroid_[match.detection]].snr;
-    s.measured_px = Eigen::Vector2d(d.x_px, d.y_px);
+    s.snr = c.snr;
+    s.measured_px = Eigen::Vector2d(c.x_px, c.y_px);
     s.dir_ned = place->dir_ned;
     if (!out.stars.push_back(s)) break;
   }
@@ -307,15 +409,13 @@ Result<Eigen::Matrix3d, PipelineError> FramePipeline::lost_in_space_r_base_from_
   for (const catalog::LostInSpaceMatch& match : lost_in_space_result_.matches) {
     const auto star = catalog_.star(match.catalog_id);
     if (!star.ok()) return PipelineError::kCatalogQuery;
-    const catalog::Detection& d = detections_[match.detection];
+    const Centroid& c = centroids_.stars[detection_centroid_[match.detection]];
     // Wahba's problem is the same in any reference frame: here ICRS takes the place of `ned`.
-    pairs_[n++] = {calibration.base_from_measured(Eigen::Vector2d(d.x_px, d.y_px)),
-                   catalog::dir_icrs(*star),
-                   sigma_rad(centroids_.stars[detection_centroid_[match.detection]].snr)};
+    pairs_[n++] = {calibration.base_from_measured(Eigen::Vector2d(c.x_px, c.y_px)),
+                   catalog::dir_icrs(*star), sigma_rad(c.snr)};
   }
-  const auto estimate = estimate_attitude_rejecting_outliers(
-      {pairs_.data(), n}, outlier_floor_rad(), residual_scratch_);
-  if (!estimate.ok()) return PipelineError::kAttitude;
+  const auto estimate = gated_attitude(n, calibration);
+  if (!estimate.ok()) return estimate.error();
   return estimate->r_base_from_ned;
 }
 

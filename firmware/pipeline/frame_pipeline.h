@@ -14,7 +14,9 @@
 #include <cstdint>
 #include <numbers>
 #include <optional>
+#include <span>
 
+#include "calib/calibration.h"
 #include "calib/calibration_params.h"
 #include "calib/fixed_vector.h"
 #include "calib/optics.h"
@@ -25,6 +27,7 @@
 #include "catalog/lost_in_space/lost_in_space.h"
 #include "catalog/lost_in_space/pattern_database.h"
 #include "firmware/attitude/attitude_estimate.h"
+#include "firmware/attitude/consistency_gate.h"
 #include "firmware/image/centroid.h"
 #include "hal/camera.h"
 
@@ -37,6 +40,12 @@ enum class PipelineError : std::uint8_t {
   kIdentification,     // the stars could not be identified (too few, or not unambiguously)
   kAttitude,           // the matched stars do not determine an attitude
   kNoPatternDatabase,  // lost in space asked of a pipeline made without a pattern database
+  // The attitude's residuals fail the chi-square test against the error model in force
+  // (consistency_gate.h): a wrong identification or calibration; consistency_reason() says more.
+  kInconsistentResiduals,
+  // Identified around the prior, and lost in space (run as a check on a cold start) found
+  // another attitude: one of them is false, so neither is used.
+  kIdentificationConflict,
 };
 
 const char* to_string(PipelineError error);
@@ -62,6 +71,13 @@ struct PipelineConfig {
   // Stars farther than this (and than 5 robust sigma) from a first attitude are left out of the
   // final one (a blend matched to one of its stars): well above calibrated residuals (~0.06 px).
   double attitude_outlier_floor_px = 0.25;
+  // Residual scale (1-sigma per axis) of the nominal mounting, the error model of an attitude
+  // with no calibration applied: principal point, distortion and focal length left unmodelled.
+  double uncalibrated_model_sigma_px = 1.0;
+  // With a calibration applied to identification, its match tolerance is this many times the
+  // calibration's radial residual RMS, at least the minimum (faint stars' centroid noise).
+  double calibrated_match_tolerance_rms = 5.0;
+  double min_calibrated_match_tolerance_px = 0.5;
 };
 
 // What is known of a frame besides its pixels.
@@ -90,6 +106,35 @@ struct FrameStars {
   Eigen::Matrix3d r_eq_from_ned = Eigen::Matrix3d::Identity();  // apparent equatorial of date
 };
 
+// 1-sigma per axis of a centroid of `snr` under the error model of `config`, px.
+double centroid_sigma_px(const PipelineConfig& config, float snr);
+
+// The consistency gate of a calibration, frame by frame, before it is accepted: each frame's
+// stars (`stars` with frame_index < frame_count, `snr[i]` the SNR of stars[i]) through
+// `calibration` with their own attitude fit, tested as attitude() tests a frame. The first frame
+// that fails, or none. `pairs_scratch` holds a frame's stars (kMaxStars), `residual_scratch` as
+// many values.
+struct CalibrationFramesTest {
+  bool consistent = true;
+  std::size_t failed_frame = 0;  // the first inconsistent frame, when !consistent
+  ConsistencyTest test;          // its test
+};
+CalibrationFramesTest test_calibration_frames(std::span<const calib::StarObservation> stars,
+                                              std::span<const float> snr, std::size_t frame_count,
+                                              const calib::CalibrationParams& calibration,
+                                              const PipelineConfig& config,
+                                              std::span<StarPair> pairs_scratch,
+                                              std::span<double> residual_scratch);
+
+// The reason of a failed consistency test, e.g. `residuals inconsistent with the calibration:
+// 54.0" RMS against 1.2" expected (...)`, into `text` (NUL-terminated); its length.
+std::size_t format_consistency_reason(const ConsistencyTest& test, bool calibrated,
+                                      std::span<char> text);
+
+// Largest angle between the prior's and lost in space's attitudes of one frame that is still
+// agreement: both err by tens of arcseconds about the boresight at most, a false match by degrees.
+inline constexpr double kIdentificationConflictRad = 0.1 * std::numbers::pi / 180.0;
+
 class FramePipeline {
  public:
   // `catalog` (and `patterns`, when given) must outlive the pipeline. Without a pattern
@@ -106,7 +151,9 @@ class FramePipeline {
   // Centroids and identifies the stars of `frame` and attaches their observed places. Tracks
   // from the previous successful frame when there is one, else searches around the prior (the
   // base normal of context.r_base_from_ned), else (with a pattern database) solves lost in
-  // space.
+  // space. With a pattern database a prior identification is checked by lost in space too:
+  // when that finds another attitude (more than kIdentificationConflictRad away) the frame is
+  // kIdentificationConflict.
   Status<PipelineError> process(const hal::FrameView& frame, const FrameContext& context,
                                 FrameStars& out);
 
@@ -125,7 +172,14 @@ class FramePipeline {
   Status<PipelineError> lost_in_space_stars(const catalog::ObservingConditions& conditions,
                                             FrameStars& out);
 
-  // Attitude of the base from matched stars, applying `calibration` to the centroids.
+  // Identification through `calibration` (nullptr: the nominal optics): the centroids are
+  // corrected to reference pixels before they are matched, and the match tolerance is the
+  // calibration's residual scale (PipelineConfig) instead of the uncalibrated one. The
+  // calibration must outlive its use; the matched stars keep their measured pixels.
+  void set_identification_calibration(const calib::CalibrationParams* calibration);
+
+  // Attitude of the base from matched stars, applying `calibration` to the centroids; valid only
+  // when its residuals pass the consistency gate (else kInconsistentResiduals).
   Result<AttitudeEstimate, PipelineError> attitude(const FrameStars& stars,
                                                    const calib::CalibrationParams& calibration);
 
@@ -147,6 +201,11 @@ class FramePipeline {
   // successful solve_lost_in_space()).
   const catalog::LostInSpaceResult& lost_in_space_result() const { return lost_in_space_result_; }
   const CentroidResult& centroids() const { return centroids_; }
+  // The consistency test of the last attitude() or lost_in_space_r_base_from_icrs() that got as
+  // far as a fit, and why it failed, e.g. `residuals inconsistent with the calibration: 54"
+  // RMS against 1.2" expected` (written into `text`, NUL-terminated; its length returned).
+  const ConsistencyTest& last_consistency() const { return consistency_; }
+  std::size_t consistency_reason(std::span<char> text) const;
 
  private:
   const catalog::CatalogView& catalog_;
@@ -166,6 +225,10 @@ class FramePipeline {
   double field_radius_rad() const;
   double sigma_rad(float snr) const;
   double outlier_floor_rad() const;
+  double focal_px() const;
+  // The robust fit of pairs_[0, n) and its consistency gate.
+  Result<AttitudeEstimate, PipelineError> gated_attitude(
+      std::size_t n, const calib::CalibrationParams& calibration);
 
   std::array<catalog::CatalogStar, catalog::kMaxCandidates> cone_{};
   std::array<catalog::CatalogCandidate, catalog::kMaxCandidates> candidates_{};
@@ -178,6 +241,9 @@ class FramePipeline {
   catalog::LostInSpaceResult lost_in_space_result_;
   catalog::LostInSpaceError lost_in_space_error_{};
   bool tracking_ = false;
+  const calib::CalibrationParams* identification_calibration_ = nullptr;
+  ConsistencyTest consistency_;
+  bool consistency_calibrated_ = false;
   catalog::TrackingPrediction tracked_;
   std::size_t candidate_count_ = 0;
   CentroidError centroid_error_{};

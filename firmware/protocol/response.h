@@ -71,6 +71,9 @@ enum class AttitudeStatus : std::uint8_t {
   kCamera = 1,       // no valid calibration: attitude is of the camera, not the base
   kNoSolution = 2,   // no attitude this frame (too few stars identified): angles empty
   kCameraFault = 3,  // no usable frame (camera error, dropped frame): angles empty
+  // An attitude was fitted but refused by the integrity tests (residuals inconsistent with the
+  // error model, or prior and lost in space disagree): angles empty, reason in the log.
+  kRefused = 4,
 };
 
 struct AttitudeReport {

@@ -223,7 +223,7 @@ TEST_F(ProtocolDocumentFormatTest, EveryNakCodeAndAttitudeStatusIsDocumented) {
     EXPECT_NE(document_.find("\n| " + std::to_string(code) + " | "), std::string::npos)
         << "NAK code " << code;
   }
-  for (int status = 0; status <= static_cast<int>(AttitudeStatus::kCameraFault); ++status) {
+  for (int status = 0; status <= static_cast<int>(AttitudeStatus::kRefused); ++status) {
     EXPECT_NE(document_.find("\n| " + std::to_string(status) + " | "), std::string::npos)
         << "ATT status " << status;
   }

@@ -27,3 +27,8 @@ set_tests_properties(tools.report_chromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CO
 add_test(NAME tools.cli_lost_in_space
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_lost_in_space.sh $<TARGET_FILE:zenith>)
 set_tests_properties(tools.cli_lost_in_space PROPERTIES TIMEOUT 900)
+# The independent simulator's regression frames (tests/data/regression-2026-12): the consistency
+# gate refuses false9's false identification (or it is answered correctly); errors printed.
+add_test(NAME tools.regression_2026_12
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_2026_12.sh $<TARGET_FILE:zenith>)
+set_tests_properties(tools.regression_2026_12 PROPERTIES TIMEOUT 900)

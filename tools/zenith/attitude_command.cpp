@@ -9,6 +9,7 @@
 // without --calib (the JSON says which). With the frame's time and a site (options or FITS
 // header) the same heading, pitch and roll as above are added.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 
 #include "calib/calibration_params.h"
 #include "catalog/lost_in_space/pattern_database.h"
@@ -134,6 +136,25 @@ bool has_time_and_site(const ObservingOptions& o, const hal::FrameFileInfo& fram
   return (o.utc || frame.has_utc) && ((o.lat_deg && o.lon_deg) || frame.has_site);
 }
 
+// Why a frame has no attitude: the consistency gate's own reason when it refused.
+std::string attitude_error(const firmware::FramePipeline& pipeline, firmware::PipelineError error) {
+  if (error != firmware::PipelineError::kInconsistentResiduals) return firmware::to_string(error);
+  std::array<char, 160> reason{};
+  pipeline.consistency_reason(reason);
+  return std::string(reason.data()) +
+         " — a wrong identification or a calibration that no longer fits: check the time, site "
+         "and weather, or calibrate again";
+}
+
+nlohmann::json consistency_json(const firmware::ConsistencyTest& t) {
+  return {{"chi2", t.chi2},
+          {"dof", t.dof},
+          {"threshold", t.threshold},
+          {"false_alarm_rate", firmware::kConsistencyFalseAlarmRate},
+          {"residual_rms_arcsec", t.residual_rms_rad * kArcsecPerRad},
+          {"expected_rms_arcsec", t.expected_rms_rad * kArcsecPerRad}};
+}
+
 void add_attitude_json(const firmware::AttitudeEstimate& a, nlohmann::json& r) {
   r["heading_deg"] = a.attitude.heading_rad * kDegPerRad;
   r["pitch_deg"] = a.attitude.pitch_rad * kDegPerRad;
@@ -180,9 +201,10 @@ bool lost_in_space_frame(const AttitudeArgs& args, const LoadedFrame& frame,
   const auto r_base_from_icrs = pipeline.lost_in_space_r_base_from_icrs(params);
   if (!r_base_from_icrs.ok()) {
     r["valid"] = false;
-    r["error"] = firmware::to_string(r_base_from_icrs.error());
+    r["error"] = attitude_error(pipeline, r_base_from_icrs.error());
     return false;
   }
+  r["consistency"] = consistency_json(pipeline.last_consistency());
   const catalog::LostInSpaceResult& result = pipeline.lost_in_space_result();
   r["valid"] = true;
   r["inertial"] = inertial_json(result.r_cam_from_icrs, *r_base_from_icrs);
@@ -202,10 +224,11 @@ bool lost_in_space_frame(const AttitudeArgs& args, const LoadedFrame& frame,
                     : Result<firmware::AttitudeEstimate, firmware::PipelineError>(observed.error());
   if (!estimate.ok()) {
     r["valid"] = false;
-    r["error"] = firmware::to_string(estimate.error());
+    r["error"] = attitude_error(pipeline, estimate.error());
     return false;
   }
   add_attitude_json(*estimate, r);
+  r["consistency"] = consistency_json(pipeline.last_consistency());
   return true;
 }
 
@@ -259,6 +282,7 @@ bool lost_in_space_frames(const AttitudeArgs& args, nlohmann::json& results) {
   config.optics = params.optics;
   auto pipeline =
       std::make_unique<firmware::FramePipeline>(catalog.view(), config, &patterns.view());
+  if (!args.calib_file.empty()) pipeline->set_identification_calibration(&params);
   auto stars = std::make_unique<firmware::FrameStars>();
   for (const std::string& path : args.frames) {
     const LoadedFrame frame = load_frame(path);
@@ -279,7 +303,17 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
   firmware::PipelineConfig config;
   config.optics = params.optics;
   config.prior_radius_rad = args.prior_radius_deg * kRadPerDeg;
-  auto pipeline = std::make_unique<firmware::FramePipeline>(catalog.view(), config);
+  // Lost in space checks cold starts when a pattern database is at hand (--patterns, or beside
+  // the catalog); without one the prior's own false-match bound stands alone.
+  std::optional<OpenPatterns> patterns;
+  try {
+    patterns.emplace(args.patterns_file, args.observing.catalog_file, catalog.view());
+  } catch (const CommandError&) {
+    if (!args.patterns_file.empty()) throw;
+  }
+  auto pipeline = std::make_unique<firmware::FramePipeline>(catalog.view(), config,
+                                                            patterns ? &patterns->view() : nullptr);
+  pipeline->set_identification_calibration(&params);
   auto stars = std::make_unique<firmware::FrameStars>();
   const Eigen::Matrix3d prior =
       calib::r_base_from_ned(parse_base_attitude(args.observing.base_attitude));
@@ -297,12 +331,14 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
     if (!estimate.ok()) {
       all_valid = false;
       r["valid"] = false;
-      r["error"] = firmware::to_string(estimate.error());
+      r["error"] = attitude_error(*pipeline, estimate.error());
       r["stars_detected"] = stars->detected;
+      if (processed.ok()) r["identification"] = firmware::to_string(stars->identified_by);
     } else {
       const firmware::AttitudeEstimate& a = *estimate;
       r["valid"] = true;
       add_attitude_json(a, r);
+      r["consistency"] = consistency_json(pipeline->last_consistency());
       r["identification"] = firmware::to_string(stars->identified_by);
     }
     if (!args.json) {
@@ -357,7 +393,8 @@ void register_attitude_command(CLI::App& app) {
                 "Identify each frame with no attitude prior (pattern database); the inertial "
                 "attitude needs no site or time, heading/pitch/roll need both");
   cmd->add_option("--patterns", args->patterns_file,
-                  "Lost-in-space pattern database (default: patterns.zpat beside the catalog)");
+                  "Lost-in-space pattern database (default: patterns.zpat beside the catalog); "
+                  "also checks the identification of a cold start around the prior");
   cmd->add_option("--deadline", args->deadline_s,
                   "Lost in space: time limit of one frame's solve, seconds")
       ->check(CLI::PositiveNumber);

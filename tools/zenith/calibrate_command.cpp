@@ -2,6 +2,7 @@
 // centroids, identification, observed places, the joint 6- or 14-parameter solution, its
 // quality and verdict; writes the calibration record (the bytes the flash store holds), the
 // JSON document (calibration_json.h) and the HTML report (report/calibration_report.h).
+#include <array>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -122,6 +123,7 @@ void run_calibrate(const CalibrateArgs& args) {
   auto workspace = std::make_unique<calib::CalibrationWorkspace>();
   auto solution = std::make_unique<calib::CalibrationSolution>();
   std::vector<calib::StarObservation> observations;
+  std::vector<float> snrs;  // of each observation, for the per-frame consistency gate
   std::vector<calib::FrameObservation> frames;
   ProgressLine progress(args.quiet);
   std::int64_t last_frame_unix_s = 0;
@@ -160,6 +162,7 @@ void run_calibrate(const CalibrateArgs& args) {
       o.measured_px = m.measured_px;
       o.dir_ned = m.dir_ned;
       observations.push_back(o);
+      snrs.push_back(m.snr);
       const auto entry = catalog.view().star(m.catalog_id);
       context.stars[m.catalog_id] = {m.vmag, entry.ok() ? entry->hip : 0u};
     }
@@ -187,19 +190,39 @@ void run_calibrate(const CalibrateArgs& args) {
     fail(args, ExitStatus::kNoSolution, message);
   }
   nlohmann::json result = calibration_json(*solution, args.model, context);
-  const bool valid = solution->quality.valid();
-  if (!valid) result["error"] = "not valid: " + result["invalid_reasons"].get<std::string>();
+  bool valid = solution->quality.valid();
+  std::string invalid = valid ? "" : result["invalid_reasons"].get<std::string>();
+  std::string advice = advice_for_reasons(solution->quality.invalid_reasons);
+  if (valid) {
+    // Every frame must be consistent with the calibration it helped make, as an attitude frame
+    // would have to be.
+    std::vector<firmware::StarPair> pairs(firmware::kMaxStars);
+    std::vector<double> residuals(firmware::kMaxStars);
+    const auto frames_test = firmware::test_calibration_frames(
+        observations, snrs, frames.size(),
+        calib::CalibrationParams::from_solution(*solution, optics), config, pairs, residuals);
+    if (!frames_test.consistent) {
+      std::array<char, 192> reason{};
+      firmware::format_consistency_reason(frames_test.test, true, reason);
+      valid = false;
+      invalid = args.frames[frames_test.failed_frame] + ": " + reason.data();
+      advice =
+          "a frame that does not fit the others: check that the base did not move and that the "
+          "frame's time is right, or leave the frame out.";
+      result["valid"] = false;
+      result["invalid_reasons"] = invalid;
+    }
+  }
+  if (!valid) result["error"] = "not valid: " + invalid;
   if (previous) result["comparison"] = compare_with_previous(result, *previous);
   // The report is written for an invalid calibration too: it shows why it failed.
   if (!args.report.empty()) write_calibration_report(args.report, result);
   if (args.json) std::cout << result.dump(2) << "\n";
   if (!valid) {
-    throw CommandError(
-        ExitStatus::kNoSolution,
-        "the calibration is not valid: " + result["invalid_reasons"].get<std::string>() +
-            (args.output.empty() ? "" : "; " + args.output + " was not written") + " — " +
-            advice_for_reasons(solution->quality.invalid_reasons) +
-            " --report FILE shows the residuals.");
+    throw CommandError(ExitStatus::kNoSolution,
+                       "the calibration is not valid: " + invalid +
+                           (args.output.empty() ? "" : "; " + args.output + " was not written") +
+                           " — " + advice + " --report FILE shows the residuals.");
   }
   if (!args.output.empty()) write_record(args.output, *solution, optics, last_frame_unix_s);
   if (!args.json) {

@@ -224,6 +224,8 @@ std::string attitude_line(const DeviceLine& att) {
     line += "  no attitude: too few stars identified";
   } else if (status == "3") {
     line += "  no usable frame (camera error)";
+  } else if (status == "4") {
+    line += "  REFUSED: failed the integrity tests (see the device log)";
   } else {
     line += "  status " + status;
   }
