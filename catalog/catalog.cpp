@@ -100,7 +100,8 @@ Status<CatalogError> check_header(std::span<const std::byte> image, CatalogInfo&
   const std::uint64_t payload = std::uint64_t{info.band_count} * fmt::kBandEntrySize +
                                 (std::uint64_t{info.cell_count} + 1) * fmt::kCellEntrySize +
                                 std::uint64_t{info.star_count} * fmt::kStarSize +
-                                std::uint64_t{info.extension_count} * fmt::kExtensionSize;
+                                std::uint64_t{info.extension_count} * fmt::kExtensionSize +
+                                fmt::blend_table_size(info.star_count);
   if (fmt::load_u32(h + fmt::kOffPayloadSize) != payload) return CatalogError::kBadHeader;
   if (image.size() != fmt::kHeaderSize + payload) return CatalogError::kSizeMismatch;
   info.size_bytes = image.size();
@@ -120,6 +121,11 @@ Result<CatalogView, CatalogError> CatalogView::open(std::span<const std::byte> i
   view.cells_ = view.bands_ + std::size_t{info.band_count} * fmt::kBandEntrySize;
   view.stars_ = view.cells_ + (std::size_t{info.cell_count} + 1) * fmt::kCellEntrySize;
   view.extensions_ = view.stars_ + std::size_t{info.star_count} * fmt::kStarSize;
+  view.blends_ = view.extensions_ + std::size_t{info.extension_count} * fmt::kExtensionSize;
+  if (const std::uint32_t used = info.star_count % 8; used != 0) {
+    const auto last = std::to_integer<unsigned>(view.blends_[info.star_count / 8]);
+    if ((last >> used) != 0) return CatalogError::kBadStar;
+  }
 
   std::uint64_t cells_total = 0;
   for (std::uint32_t b = 0; b < info.band_count; ++b) {
@@ -197,6 +203,7 @@ CatalogStar CatalogView::decode(std::uint32_t id, std::uint32_t cell) const {
   star.ra_rad = fmt::load_u32(rec) * fmt::kRadPerUnit;
   star.dec_rad = fmt::load_i32(rec + 4) * fmt::kRadPerUnit;
   star.vmag = fmt::kVmagOffset + std::to_integer<int>(rec[8]) * fmt::kVmagStep;
+  star.blend = ((std::to_integer<unsigned>(blends_[id / 8]) >> (id % 8)) & 1u) != 0;
   star.epoch_jyear = info_.epoch_jyear;
   const CellRange range = cell_range(cells_, cell);
   const std::uint32_t local = id - range.star_begin;

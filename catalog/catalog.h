@@ -36,6 +36,7 @@ struct CatalogStar {
   double ra_rad = 0.0;
   double dec_rad = 0.0;
   double vmag = 0.0;                     // Johnson V, quantised to 0.05 mag
+  bool blend = false;                    // a neighbour can pull its centroid (FORMAT.md)
   bool has_proper_motion = false;        // false: pm fields are 0 and unknown
   double pm_ra_cosdec_mas_per_yr = 0.0;  // mu_alpha * cos(delta)
   double pm_dec_mas_per_yr = 0.0;
@@ -98,6 +99,7 @@ class CatalogView {
   const std::byte* cells_ = nullptr;
   const std::byte* stars_ = nullptr;
   const std::byte* extensions_ = nullptr;
+  const std::byte* blends_ = nullptr;
 };
 
 }  // namespace zenith::catalog

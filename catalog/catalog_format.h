@@ -13,7 +13,7 @@
 namespace zenith::catalog::format {
 
 inline constexpr std::uint32_t kMagic = 0x5441435A;  // "ZCAT"
-inline constexpr std::uint16_t kVersion = 1;
+inline constexpr std::uint16_t kVersion = 2;         // 2: the blend table
 inline constexpr std::size_t kHeaderSize = 64;
 inline constexpr std::size_t kHeaderCrcOffset = 60;
 inline constexpr std::size_t kBandEntrySize = 4;   // u32 cells in the band
@@ -44,6 +44,12 @@ inline constexpr std::int64_t kDecUnitsQuarterTurn = std::int64_t{1} << 30;
 inline constexpr double kVmagOffset = -2.0;
 inline constexpr double kVmagStep = 0.05;
 inline constexpr double kVmagMax = kVmagOffset + 255 * kVmagStep;
+
+// Blend table: one bit per star (star id's bit id % 8 of byte id / 8) set when a neighbour can
+// shift its centroid (FORMAT.md); the bits past the last star are zero.
+inline constexpr std::size_t blend_table_size(std::uint64_t star_count) {
+  return static_cast<std::size_t>((star_count + 7) / 8);
+}
 
 // Extension fields: 24-bit signed, proper motion in 0.01 mas/yr, parallax in 0.01 mas.
 inline constexpr std::int32_t kInt24Min = -(1 << 23);

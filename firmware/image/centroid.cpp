@@ -508,10 +508,93 @@ WindowedCentroid windowed_centroid(const FrameRows<Pixel>& rows, std::int32_t wi
   return out;
 }
 
+// Whether the blob has a second peak: a local maximum of the 3x3-binomial-smoothed frame
+// (spikes replaced) inside the blob's box, other than the highest one, that rises above the
+// lowest point on the straight line to the highest one by more than config.peak_dip_sigma times
+// the noise of that difference (background noise and the shot noise of both values, smoothed),
+// with that lowest point still above the detection threshold (both peaks in one blob, not a
+// separate star in a corner of the box). Pixels within two of the frame edge are not tested
+// (their stars are flagged border).
+template <typename Pixel>
+bool has_second_peak(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
+                     const CentroidWorkspace::Blob& b, const Spikes& spikes,
+                     const CentroidConfig& config, float* smoothed) {
+  const std::int32_t c0 = std::max(b.col_min - 1, 1);
+  const std::int32_t c1 = std::min(b.col_max + 1, width - 2);
+  const std::int32_t r0 = std::max(b.row_min - 1, 1);
+  const std::int32_t r1 = std::min(b.row_max + 1, height - 2);
+  const std::int32_t nc = c1 - c0 + 1;
+  const std::int32_t nr = r1 - r0 + 1;
+  constexpr auto kMaxSide = static_cast<std::int32_t>(kMaxPeakBoxPx + 2);
+  if (nc < 3 || nr < 3 || nc > kMaxSide || nr > kMaxSide) return false;
+  const auto pixel = [&](std::int32_t i, std::int32_t j) {
+    double v = rows.at(i, j);
+    for (std::size_t k = 0; k < spikes.count; ++k) {
+      if (spikes.col[k] == i && spikes.row[k] == j) v -= spikes.excess_adu[k];
+    }
+    return v;
+  };
+  const auto at = [&](std::int32_t i, std::int32_t j) -> float& {
+    return smoothed[(j - r0) * nc + (i - c0)];
+  };
+  std::int32_t main_c = c0;
+  std::int32_t main_r = r0;
+  for (std::int32_t j = r0; j <= r1; ++j) {
+    for (std::int32_t i = c0; i <= c1; ++i) {
+      double sum = 0.0;
+      for (std::int32_t dj = -1; dj <= 1; ++dj) {
+        const double wj = dj == 0 ? 2.0 : 1.0;
+        sum += wj * (pixel(i - 1, j + dj) + 2.0 * pixel(i, j + dj) + pixel(i + 1, j + dj));
+      }
+      at(i, j) = static_cast<float>(sum / static_cast<double>(kSmoothWeightSum)) - b.background_adu;
+      if (at(i, j) > at(main_c, main_r)) {
+        main_c = i;
+        main_r = j;
+      }
+    }
+  }
+  const float var_background = 2.0f * b.sigma_adu * b.sigma_adu;
+  const float threshold = config.threshold_sigma * kSmoothNoiseFactor * b.sigma_adu;
+  for (std::int32_t j = r0 + 1; j < r1; ++j) {
+    for (std::int32_t i = c0 + 1; i < c1; ++i) {
+      if (i == main_c && j == main_r) continue;
+      const float v = at(i, j);
+      // A local maximum: above its neighbours before it in raster order, not below the others.
+      bool is_max = true;
+      for (std::int32_t dj = -1; dj <= 1 && is_max; ++dj) {
+        for (std::int32_t di = -1; di <= 1; ++di) {
+          if (di == 0 && dj == 0) continue;
+          const float n = at(i + di, j + dj);
+          if ((dj < 0 || (dj == 0 && di < 0)) ? n >= v : n > v) {
+            is_max = false;
+            break;
+          }
+        }
+      }
+      if (!is_max) continue;
+      const std::int32_t dc = i - main_c;
+      const std::int32_t dr = j - main_r;
+      const std::int32_t steps = std::max(std::abs(dc), std::abs(dr));
+      float lowest = v;
+      for (std::int32_t k = 1; k < steps; ++k) {
+        const auto ci =
+            main_c + static_cast<std::int32_t>(std::lround(static_cast<double>(dc) * k / steps));
+        const auto ri =
+            main_r + static_cast<std::int32_t>(std::lround(static_cast<double>(dr) * k / steps));
+        lowest = std::min(lowest, at(ci, ri));
+      }
+      const float shot = (std::max(v, 0.0f) + std::max(lowest, 0.0f)) / config.gain_e_per_adu;
+      const float sigma_dip = kSmoothNoiseFactor * std::sqrt(var_background + shot);
+      if (lowest > threshold && v - lowest > config.peak_dip_sigma * sigma_dip) return true;
+    }
+  }
+  return false;
+}
+
 template <typename Pixel>
 Centroid measure(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
                  const CentroidWorkspace::Blob& b, const CentroidConfig& config,
-                 std::int32_t saturation_adu) {
+                 std::int32_t saturation_adu, float* smoothed_box) {
   Centroid c;
   const double bg = b.background_adu;
   Box aperture;
@@ -606,6 +689,9 @@ Centroid measure(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t 
     c.flags |= kFlagBorder;
   }
   if (c.elongation > config.max_elongation) c.flags |= kFlagElongated;
+  if (has_second_peak(rows, width, height, b, spikes, config, smoothed_box)) {
+    c.flags |= kFlagMultiPeak;
+  }
   return c;
 }
 
@@ -666,7 +752,8 @@ void run_pipeline(const hal::FrameView& frame, const CentroidConfig& config, Cen
                                           ? static_cast<std::int32_t>(config.saturation_adu)
                                           : (1 << frame.significant_bits) - 1;
   for (std::size_t k = 0; k < n_measured; ++k) {
-    const Centroid c = measure(rows, width, height, ws.blobs[ws.order[k]], config, saturation_adu);
+    const Centroid c = measure(rows, width, height, ws.blobs[ws.order[k]], config, saturation_adu,
+                               ws.smoothed_box.data());
     if (!(c.snr >= config.min_snr)) {
       ++result.low_snr_dropped;
       continue;
@@ -683,8 +770,8 @@ void run_pipeline(const hal::FrameView& frame, const CentroidConfig& config, Cen
 bool config_valid(const CentroidConfig& c) {
   return c.threshold_sigma > 0.0f && c.window_sigma_px >= kMinWindowSigmaPx &&
          c.window_sigma_px <= kMaxWindowSigmaPx && c.max_elongation >= 1.0f &&
-         c.gain_e_per_adu > 0.0f && c.hot_neighbour_ratio >= 0.0f && c.spike_fraction > 0.0f &&
-         c.min_snr >= 0.0f;
+         c.peak_dip_sigma > 0.0f && c.gain_e_per_adu > 0.0f && c.hot_neighbour_ratio >= 0.0f &&
+         c.spike_fraction > 0.0f && c.min_snr >= 0.0f;
 }
 
 }  // namespace

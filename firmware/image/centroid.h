@@ -6,8 +6,8 @@
 // run-length connected components (8-connected, union-find over a fixed run table) -> isolated hot
 // pixels rejected (single-pixel peaks), hot pixels on stars left out of the sums -> Gaussian-
 // windowed iterative centre of gravity on the background-subtracted frame -> flags (saturated,
-// border, elongated) -> the brightest kMaxStars, brightest first. Assumes a defocused PSF
-// (sigma >= 0.8 px), as the sensor's optics give.
+// border, elongated, multi-peaked) -> the brightest kMaxStars, brightest first. Assumes a
+// defocused PSF (sigma >= 0.8 px), as the sensor's optics give.
 //
 // Position of a trailed star: the windowed centre of gravity converges on the point about which
 // the star image is symmetric, which for a uniform drift is the position at mid-exposure (the
@@ -54,6 +54,9 @@ inline constexpr std::size_t kMaxRuns = 16384;  // above-threshold row runs per 
 inline constexpr std::size_t kMaxBlobs = 4096;  // connected components per frame
 inline constexpr std::size_t kMaxStars = 256;   // stars reported per frame
 inline constexpr int kApertureMarginPx = 2;     // flux aperture = blob box grown by this
+// Blobs up to this size (each side) are tested for a second peak; larger ones (saturated or
+// trailed stars, flagged otherwise) are not.
+inline constexpr std::size_t kMaxPeakBoxPx = 62;
 
 // Flags of a reported star (bits of Centroid::flags).
 enum CentroidFlag : std::uint8_t {
@@ -61,6 +64,7 @@ enum CentroidFlag : std::uint8_t {
   kFlagBorder = 1u << 1,        // the blob or its measurement window touches the frame margin
   kFlagElongated = 1u << 2,     // second-moment axis ratio above CentroidConfig::max_elongation
   kFlagNotConverged = 1u << 3,  // windowed centroid did not converge; position is the plain CoG
+  kFlagMultiPeak = 1u << 4,     // the smoothed blob has a second significant peak (a blend)
 };
 
 struct CentroidConfig {
@@ -77,6 +81,10 @@ struct CentroidConfig {
   float min_snr = 3.0f;  // measured stars below this SNR are dropped as noise
   // Blobs of fewer smoothed-frame pixels are noise: a star of SNR 10 covers about ten.
   std::uint32_t min_area_px = 3;
+  // A second local maximum of the 3x3-smoothed blob that rises above the lowest point on the
+  // line to the main peak by more than this many sigma (background and both values' shot noise,
+  // smoothed) flags the blob multi-peaked.
+  float peak_dip_sigma = 5.0f;
 };
 
 struct Centroid {
@@ -104,7 +112,7 @@ struct CentroidResult {
   float median_noise_adu = 0.0f;  // per-pixel sigma, median over tiles
 };
 
-// All working memory of find_centroids: 950 288 bytes (0.91 MiB) on x86-64 and aarch64, mostly
+// All working memory of find_centroids: 966 672 bytes (0.92 MiB) on x86-64 and aarch64, mostly
 // the run and blob tables. Allocate it once (static or at start-up); its contents between calls
 // are irrelevant. A CentroidResult is 14 376 bytes.
 struct CentroidWorkspace {
@@ -142,6 +150,8 @@ struct CentroidWorkspace {
   std::array<std::int32_t, kMaxRuns> blob_of_root{};
   std::array<Blob, kMaxBlobs> blobs{};
   std::array<std::uint32_t, kMaxBlobs> order{};
+  // The smoothed blob box (grown by one pixel) of the multi-peak test.
+  std::array<float, (kMaxPeakBoxPx + 2) * (kMaxPeakBoxPx + 2)> smoothed_box{};
 };
 
 // Finds and measures the stars of `frame` into `result` (cleared first). Fails only on a frame or

@@ -101,9 +101,21 @@ Result<std::size_t, PipelineError> FramePipeline::detect(const hal::FrameView& f
     return PipelineError::kCentroiding;
   }
   std::size_t detection_count = 0;
+  flagged_ = {};
   for (std::size_t i = 0; i < centroids_.stars.size(); ++i) {
     const Centroid& c = centroids_.stars[i];
-    if (c.flags & (kFlagSaturated | kFlagBorder | kFlagElongated)) continue;
+    if (c.flags & kFlagSaturated) {
+      ++flagged_.saturated;
+      continue;
+    }
+    if (c.flags & kFlagBorder) {
+      ++flagged_.edge;
+      continue;
+    }
+    if (c.flags & (kFlagElongated | kFlagMultiPeak)) {
+      ++flagged_.blend;
+      continue;
+    }
     detection_centroid_[detection_count] = static_cast<std::uint16_t>(i);
     detections_[detection_count++] = {c.x_px, c.y_px, c.flux_adu};
   }
@@ -177,9 +189,11 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
                                              const FrameContext& context, FrameStars& out) {
   out.stars.clear();
   out.detected = 0;
+  out.excluded = {};
   const auto count = detect(frame);
   if (!count.ok()) return count.error();
   out.detected = centroids_.stars.size();
+  out.excluded = flagged_;
   const auto initialised = places_.init(context.conditions);
   if (!initialised.ok()) {
     astrometry_error_ = initialised.error();
@@ -231,6 +245,10 @@ Status<PipelineError> FramePipeline::process(const hal::FrameView& frame,
   for (const catalog::StarMatch& match : identification_.matches) {
     const catalog::Detection& d = detections_[match.detection];
     const catalog::CatalogCandidate& candidate = candidates_[match.candidate];
+    if (catalog_blend(candidate.catalog_id)) {
+      ++out.excluded.blend;
+      continue;
+    }
     MatchedStar star;
     star.catalog_id = candidate.catalog_id;
     star.vmag = candidate.vmag;
@@ -248,6 +266,11 @@ double FramePipeline::sigma_rad(float snr) const {
   const double sigma_px =
       std::max(config_.centroid_floor_px, config_.psf_sigma_px / std::max(1.0, double{snr}));
   return sigma_px / focal_px;
+}
+
+bool FramePipeline::catalog_blend(std::uint32_t catalog_id) const {
+  const auto star = catalog_.star(catalog_id);
+  return star.ok() && star->blend;
 }
 
 double FramePipeline::outlier_floor_rad() const {
@@ -272,6 +295,7 @@ Status<PipelineError> FramePipeline::lost_in_space_stars(
     const catalog::ObservingConditions& conditions, FrameStars& out) {
   out.stars.clear();
   out.detected = centroids_.stars.size();
+  out.excluded = flagged_;
   out.identified_by = IdentifiedBy::kLostInSpace;
   out.log10_false_match_probability = lost_in_space_result_.log10_false_match_probability;
   out.identification_rms_px = lost_in_space_result_.residual_rms_px;
@@ -284,6 +308,10 @@ Status<PipelineError> FramePipeline::lost_in_space_stars(
   for (const catalog::LostInSpaceMatch& match : lost_in_space_result_.matches) {
     const auto star = catalog_.star(match.catalog_id);
     if (!star.ok()) return PipelineError::kCatalogQuery;
+    if (star->blend) {
+      ++out.excluded.blend;
+      continue;
+    }
     const auto place = places_.observed(*star);
     if (!place.ok()) {
       astrometry_error_ = place.error();
@@ -307,6 +335,7 @@ Result<Eigen::Matrix3d, PipelineError> FramePipeline::lost_in_space_r_base_from_
   for (const catalog::LostInSpaceMatch& match : lost_in_space_result_.matches) {
     const auto star = catalog_.star(match.catalog_id);
     if (!star.ok()) return PipelineError::kCatalogQuery;
+    if (star->blend) continue;
     const catalog::Detection& d = detections_[match.detection];
     // Wahba's problem is the same in any reference frame: here ICRS takes the place of `ned`.
     pairs_[n++] = {calibration.base_from_measured(Eigen::Vector2d(d.x_px, d.y_px)),

@@ -81,9 +81,21 @@ struct MatchedStar {
   Eigen::Vector3d dir_ned = Eigen::Vector3d::Zero();      // observed place at the frame's time
 };
 
+// Stars left out of the attitude and calibration fits, each counted once (in the first of
+// saturated, edge, blend that applies): centroids flagged saturated, border, elongated or
+// multi-peaked (firmware/image/centroid.h) are not identified; identified stars whose catalog
+// entry is flagged blend (catalog/FORMAT.md) are not matched. The fits' own outlier screens
+// count their rejections separately (AttitudeEstimate::rejected_stars, calibration quality).
+struct StarsExcluded {
+  std::size_t blend = 0;
+  std::size_t edge = 0;
+  std::size_t saturated = 0;
+};
+
 struct FrameStars {
   FixedVector<MatchedStar, kMaxStars> stars;
   std::size_t detected = 0;  // centroids found (after hot-pixel rejection)
+  StarsExcluded excluded;
   IdentifiedBy identified_by = IdentifiedBy::kPrior;
   double log10_false_match_probability = 0.0;
   double identification_rms_px = 0.0;
@@ -166,6 +178,7 @@ class FramePipeline {
   double field_radius_rad() const;
   double sigma_rad(float snr) const;
   double outlier_floor_rad() const;
+  bool catalog_blend(std::uint32_t catalog_id) const;
 
   std::array<catalog::CatalogStar, catalog::kMaxCandidates> cone_{};
   std::array<catalog::CatalogCandidate, catalog::kMaxCandidates> candidates_{};
@@ -180,6 +193,7 @@ class FramePipeline {
   bool tracking_ = false;
   catalog::TrackingPrediction tracked_;
   std::size_t candidate_count_ = 0;
+  StarsExcluded flagged_;  // centroids of the last detect() left out, by flag
   CentroidError centroid_error_{};
   catalog::IdentificationError ident_error_{};
   catalog::AstrometryError astrometry_error_{};

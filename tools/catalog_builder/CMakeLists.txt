@@ -3,6 +3,7 @@
 # builder is compiled for the target and run under CMAKE_CROSSCOMPILING_EMULATOR (CMake
 # prepends the emulator to a COMMAND that names a cross-compiled executable target).
 add_library(zenith_catalog_builder STATIC
+  blend_rule.cpp
   catalog_builder.cpp
   stellarium_reader.cpp
 )

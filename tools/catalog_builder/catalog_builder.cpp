@@ -29,6 +29,7 @@ struct Entry {
   std::int32_t pm_ra_q = fmt::kNoProperMotion;
   std::int32_t pm_dec_q = fmt::kNoProperMotion;
   std::int32_t parallax_q = 0;
+  bool blend = false;
 
   auto order_key() const {
     return std::make_tuple(cell, !has_extension, vmag_q, ra_units, dec_units, hip);
@@ -50,7 +51,8 @@ void store_i32(std::byte* p, std::int32_t v) { fmt::store_u32(p, static_cast<std
 std::vector<std::byte> encode_catalog(const std::vector<SourceStar>& stars,
                                       const std::map<std::uint32_t, ProperMotion>& motions,
                                       double mag_limit, std::uint32_t band_count,
-                                      BuildReport& report) {
+                                      BuildReport& report, const BlendRule& blend_rule,
+                                      const std::vector<SourceStar>& companions) {
   if (!(mag_limit >= fmt::kVmagOffset && mag_limit <= fmt::kVmagMax)) {
     throw std::runtime_error("magnitude limit outside " + std::to_string(fmt::kVmagOffset) +
                              " .. " + std::to_string(fmt::kVmagMax));
@@ -97,6 +99,28 @@ std::vector<std::byte> encode_catalog(const std::vector<SourceStar>& stars,
     e.has_extension = e.hip != 0 || e.parallax_q != 0 || e.pm_ra_q != fmt::kNoProperMotion;
     entries.push_back(e);
   }
+  // Every star of the sky pulls centroids, also those not written (fainter than the limit,
+  // the other components of a HIP number).
+  std::vector<BlendCandidate> positions(entries.size());
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const double ra = entries[i].ra_units * fmt::kRadPerUnit;
+    const double dec = entries[i].dec_units * fmt::kRadPerUnit;
+    positions[i] = {std::cos(dec) * std::cos(ra), std::cos(dec) * std::sin(ra), std::sin(dec),
+                    fmt::kVmagOffset + entries[i].vmag_q * fmt::kVmagStep};
+  }
+  const auto add_unwritten = [&positions](const SourceStar& s) {
+    positions.push_back({std::cos(s.dec_rad) * std::cos(s.ra_rad),
+                         std::cos(s.dec_rad) * std::sin(s.ra_rad), std::sin(s.dec_rad), s.vmag});
+  };
+  for (const SourceStar& s : stars) {
+    if (s.vmag > mag_limit) add_unwritten(s);
+  }
+  for (const SourceStar& s : companions) add_unwritten(s);
+  const std::vector<bool> blends = mark_blends(positions, blend_rule);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    entries[i].blend = blends[i];
+    if (blends[i]) ++report.blend_stars;
+  }
   std::sort(entries.begin(), entries.end(),
             [](const Entry& a, const Entry& b) { return a.order_key() < b.order_key(); });
 
@@ -106,12 +130,14 @@ std::vector<std::byte> encode_catalog(const std::vector<SourceStar>& stars,
   const std::size_t payload_size = std::size_t{band_count} * fmt::kBandEntrySize +
                                    (std::size_t{cell_count} + 1) * fmt::kCellEntrySize +
                                    std::size_t{star_count} * fmt::kStarSize +
-                                   std::size_t{extension_count} * fmt::kExtensionSize;
+                                   std::size_t{extension_count} * fmt::kExtensionSize +
+                                   fmt::blend_table_size(star_count);
   std::vector<std::byte> image(fmt::kHeaderSize + payload_size, std::byte{0});
   std::byte* bands = image.data() + fmt::kHeaderSize;
   std::byte* cells = bands + std::size_t{band_count} * fmt::kBandEntrySize;
   std::byte* star_table = cells + (std::size_t{cell_count} + 1) * fmt::kCellEntrySize;
   std::byte* ext_table = star_table + std::size_t{star_count} * fmt::kStarSize;
+  std::byte* blend_table = ext_table + std::size_t{extension_count} * fmt::kExtensionSize;
 
   for (std::uint32_t b = 0; b < band_count; ++b) {
     fmt::store_u32(bands + std::size_t{b} * fmt::kBandEntrySize, cells_in_band[b]);
@@ -128,6 +154,7 @@ std::vector<std::byte> encode_catalog(const std::vector<SourceStar>& stars,
       fmt::store_u32(rec, e.ra_units);
       store_i32(rec + 4, e.dec_units);
       rec[8] = static_cast<std::byte>(e.vmag_q);
+      if (e.blend) blend_table[next / 8] |= static_cast<std::byte>(1u << (next % 8));
       if (e.has_extension) {
         std::byte* ext = ext_table + std::size_t{ext_index++} * fmt::kExtensionSize;
         fmt::store_i24(ext, static_cast<std::int32_t>(e.hip));
@@ -191,15 +218,18 @@ std::vector<std::byte> build_catalog(const BuildOptions& options, BuildReport& r
     if (!inserted && all[i].vmag < all[it->second].vmag) it->second = i;
   }
   std::vector<SourceStar> unique;
+  std::vector<SourceStar> repeats;
   unique.reserve(all.size());
   for (std::size_t i = 0; i < all.size(); ++i) {
     if (all[i].hip != 0 && brightest.at(all[i].hip) != i) {
       ++report.hip_repeats_dropped;
+      repeats.push_back(all[i]);
       continue;
     }
     unique.push_back(all[i]);
   }
-  return encode_catalog(unique, motions, options.mag_limit, options.band_count, report);
+  return encode_catalog(unique, motions, options.mag_limit, options.band_count, report,
+                        options.blend, repeats);
 }
 
 void write_catalog_file(const std::filesystem::path& path, const std::vector<std::byte>& image) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "catalog/catalog_format.h"
+#include "tools/catalog_builder/blend_rule.h"
 #include "tools/catalog_builder/stellarium_reader.h"
 
 namespace zenith::tools {
@@ -30,6 +31,7 @@ struct BuildOptions {
   std::filesystem::path stellarium_dir = kDefaultStellariumDir;
   double mag_limit = kDefaultMagLimit;  // keep stars with V <= mag_limit
   std::uint32_t band_count = catalog::format::kDefaultBandCount;
+  BlendRule blend;                                        // which stars get the blend flag
   std::function<void(const BuildProgress&)> on_progress;  // may be empty
 };
 
@@ -43,14 +45,18 @@ struct BuildReport {
   std::size_t hip_stars = 0;
   std::size_t with_proper_motion = 0;
   std::size_t with_parallax = 0;
+  std::size_t blend_stars = 0;  // flagged blend (BlendRule)
 };
 
 // Writes the catalog image for already decoded stars (HIP repeats must be removed already).
-// `motions` gives proper motions by HIP number.
+// `motions` gives proper motions by HIP number. `blend_rule` sets the blend flags, counting as
+// neighbours also the stars fainter than `mag_limit` and `companions` (stars not written: the
+// other components of a HIP number).
 std::vector<std::byte> encode_catalog(const std::vector<SourceStar>& stars,
                                       const std::map<std::uint32_t, ProperMotion>& motions,
                                       double mag_limit, std::uint32_t band_count,
-                                      BuildReport& report);
+                                      BuildReport& report, const BlendRule& blend_rule = {},
+                                      const std::vector<SourceStar>& companions = {});
 
 // Reads the four star files and hip_pm.dat of `options.stellarium_dir` and builds the image.
 std::vector<std::byte> build_catalog(const BuildOptions& options, BuildReport& report);

@@ -42,8 +42,8 @@ int main(int argc, char** argv) {
     zenith::tools::BuildReport report;
     const auto image = zenith::tools::build_catalog(options, report);
     zenith::tools::write_catalog_file(output, image);
-    std::printf("%s: %zu stars, %zu bytes (%.2f bytes per star)\n", output.c_str(),
-                report.stars_written, image.size(),
+    std::printf("%s: %zu stars (%zu flagged blend), %zu bytes (%.2f bytes per star)\n",
+                output.c_str(), report.stars_written, report.blend_stars, image.size(),
                 static_cast<double>(image.size()) / static_cast<double>(report.stars_written));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "zenith_catalog_builder: %s\n", e.what());
