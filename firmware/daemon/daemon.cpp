@@ -13,6 +13,7 @@ namespace zenith::firmware::daemon {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kRadToArcsec = 180.0 / std::numbers::pi * 3600.0;
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 constexpr double kSecondsPerDay = 86400.0;
 
