@@ -22,7 +22,8 @@ add_test(NAME build_check.document_links
 add_test(NAME build_check.module_dependencies
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dependencies.sh ${PROJECT_SOURCE_DIR})
 if(ZENITH_BUILD_TOOLS)
-  set(zenith_installed bin/zenith share/zenith/stars.zcat share/zenith/patterns.zpat)
+  set(zenith_installed bin/zenith share/zenith/stars.zcat share/zenith/stars.designations.tsv
+    share/zenith/patterns.zpat)
   if(TARGET zenithd)
     list(APPEND zenith_installed bin/zenithd)
   endif()

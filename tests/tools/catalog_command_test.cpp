@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <string>
@@ -115,6 +116,73 @@ TEST(CatalogCommand, ConeListsStarsWithObservedAndApparentPlaces) {
   EXPECT_EQ(nlohmann::json::parse(limited.output).size(), 3u);
 }
 
+// The seed paper's Table 1, row 2 (its J2000 place) is HIP 7572: `cone --json` and the compact
+// output name it so, beside the catalog id; a named bright star has its name.
+TEST(CatalogCommand, ConeShowsDesignationsAndNames) {
+  const CliRun seed = zenith("catalog cone --ra 24.38359 --dec 38.51619 --radius 0.0003 --json");
+  ASSERT_EQ(seed.exit_code, 0) << seed.output;
+  const auto row2 = nlohmann::json::parse(seed.output);
+  ASSERT_EQ(row2.size(), 1u) << row2.dump();
+  EXPECT_EQ(row2[0]["designation"], "HIP 7572");
+  EXPECT_EQ(row2[0]["hip"], 7572);
+  EXPECT_TRUE(row2[0]["name"].is_null());
+  EXPECT_TRUE(row2[0]["id"].is_number());
+  const CliRun compact = zenith("catalog cone --ra 24.38359 --dec 38.51619 --radius 0.0003");
+  EXPECT_NE(compact.output.find("\"designation\":\"HIP 7572\""), std::string::npos)
+      << compact.output;
+
+  const CliRun bright = zenith("catalog cone --ra 101.287155 --dec -16.716116 --radius 0.5 --json");
+  ASSERT_EQ(bright.exit_code, 0);
+  const auto stars = nlohmann::json::parse(bright.output);
+  EXPECT_EQ(stars[0]["designation"], "HIP 32349");
+  EXPECT_EQ(stars[0]["name"], "Sirius");
+  // Tycho-2 stars without a HIP number are named by their J2000 place.
+  bool tycho_seen = false;
+  for (const auto& star : stars) {
+    if (!star["hip"].is_null()) continue;
+    tycho_seen = true;
+    EXPECT_EQ(star["designation"].get<std::string>().size(), 16u) << star.dump();
+    EXPECT_EQ(star["designation"].get<std::string>().substr(0, 4), "J064") << star.dump();
+  }
+  EXPECT_TRUE(tycho_seen);
+}
+
+// Without its designation file (or with one of another build) the catalog still works: a
+// warning says what is missing and what to do, and stars keep their HIP designations.
+TEST(CatalogCommand, AMissingDesignationFileIsAWarning) {
+  const auto info = nlohmann::json::parse(zenith("catalog info --json").output);
+  const auto dir = temp_path("designations");
+  std::filesystem::create_directories(dir);
+  const auto catalog = dir / "stars.zcat";
+  std::filesystem::create_symlink(info["path"].get<std::string>(), catalog);
+  const std::string cone =
+      "catalog cone --ra 24.38359 --dec 38.51619 --radius 0.0003 --json --catalog " +
+      catalog.string() + " 2>" + (dir / "stderr.txt").string();
+  const auto read_stderr = [&dir] {
+    std::ifstream in(dir / "stderr.txt");
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const CliRun missing = zenith(cone);
+  ASSERT_EQ(missing.exit_code, 0) << read_stderr();
+  EXPECT_EQ(nlohmann::json::parse(missing.output)[0]["designation"], "HIP 7572");
+  std::string warning = read_stderr();
+  for (const char* part :
+       {"warning: no star names", "stars.designations.tsv: cannot open", "zenith catalog build"}) {
+    EXPECT_NE(warning.find(part), std::string::npos) << part << "\n" << warning;
+  }
+
+  {
+    std::ofstream stale(dir / "stars.designations.tsv");
+    stale << "# zenith star designations 1\n# catalog_payload_crc32c 00000000\n";
+  }
+  const CliRun other_build = zenith(cone);
+  ASSERT_EQ(other_build.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(other_build.output)[0]["designation"], "HIP 7572");
+  warning = read_stderr();
+  EXPECT_NE(warning.find("made for another catalog build"), std::string::npos) << warning;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CatalogCommand, BuildWritesACatalogThatInfoReads) {
   const auto file = temp_path("bright.zcat");
   const CliRun build = zenith("catalog build --mag-limit 4.0 --json -o " + file.string());
@@ -130,7 +198,18 @@ TEST(CatalogCommand, BuildWritesACatalogThatInfoReads) {
   EXPECT_EQ(described["size_bytes"], std::filesystem::file_size(file));
   EXPECT_GT(described["stars"].get<int>(), 400);
   EXPECT_LT(described["stars"].get<int>(), 1000);
+  // The designation file beside it, found by `cone --catalog`.
+  const auto designations = temp_path("bright.designations.tsv");
+  EXPECT_EQ(report["designations"], designations.string());
+  EXPECT_GT(report["named_stars"].get<int>(), 100);
+  const CliRun cone = zenith(
+      "catalog cone --ra 279.234735 --dec 38.783692 --radius 0.1 --json "
+      "--catalog " +
+      file.string() + " 2>&1");
+  ASSERT_EQ(cone.exit_code, 0) << cone.output;
+  EXPECT_EQ(nlohmann::json::parse(cone.output)[0]["name"], "Vega");
   std::filesystem::remove(file);
+  std::filesystem::remove(designations);
 }
 
 // Progress on a terminal (stderr), none with --quiet or when stderr is not a terminal.
@@ -153,6 +232,7 @@ TEST(CatalogCommand, BuildShowsProgressOnATerminalOnly) {
   ASSERT_EQ(piped.exit_code, 0);
   EXPECT_EQ(piped.output.find("catalog build:"), std::string::npos) << piped.output;
   std::filesystem::remove(file);
+  std::filesystem::remove(temp_path("progress.designations.tsv"));
 }
 
 TEST(CatalogCommand, BadArgumentsAndBadFilesFailClearly) {

@@ -85,6 +85,17 @@ star_rows = re.search(r'<table class="stars">(.*?)</table>', html, re.S).group(1
 assert star_rows == identified + 1, star_rows
 assert "×" in html and "px residual" in html  # the stated magnification and scale arrow
 
+# Stars by designation, not by catalog index: the seed paper's Table 1 row 2, HIP 7572, is in
+# the field of the first frames; the star table and the image-plane labels name it.
+assert all(s["designation"] for s in result["stars"])
+hip7572 = [s for s in result["stars"] if s["designation"] == "HIP 7572"]
+assert hip7572 and hip7572[0]["hip"] == 7572, sorted({s["designation"] for s in result["stars"]})
+stars_table = re.search(r'<table class="stars">(.*?)</table>', html, re.S).group(1)
+assert "<td class=\"t\">HIP 7572</td>" in stars_table, "HIP 7572 not in the star table"
+labels = re.findall(r'<g class="star-identified[^"]*">.*?<text[^>]*>([^<]*)</text>', html)
+assert len(labels) == identified and "HIP 7572" in labels, labels[:10]
+assert not any(label.isdigit() for label in labels), "a star labelled by its catalog index"
+
 # Self-contained: no script, no link, and "http" only in the SVG namespace.
 assert "<script" not in html.lower() and "<link" not in html.lower()
 assert not re.search(r'(src|href)\s*=\s*["\']?\s*(https?:|//)', html, re.I)

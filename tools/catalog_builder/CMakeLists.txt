@@ -4,6 +4,7 @@
 # prepends the emulator to a COMMAND that names a cross-compiled executable target).
 add_library(zenith_catalog_builder STATIC
   catalog_builder.cpp
+  designations.cpp
   stellarium_reader.cpp
 )
 target_link_libraries(zenith_catalog_builder PUBLIC zenith_common zenith_catalog zenith_calib)
@@ -15,7 +16,9 @@ target_link_libraries(zenith_catalog_builder_tool PRIVATE zenith_catalog_builder
 set(ZENITH_STELLARIUM_DIR /usr/share/stellarium/stars/default CACHE PATH
   "Stellarium star files the default catalog is built from")
 set(zenith_default_catalog ${CMAKE_BINARY_DIR}/share/zenith/stars.zcat)
-add_custom_command(OUTPUT ${zenith_default_catalog}
+# The host-side designation file (HIP numbers, proper names) is written beside the catalog.
+set(zenith_default_designations ${CMAKE_BINARY_DIR}/share/zenith/stars.designations.tsv)
+add_custom_command(OUTPUT ${zenith_default_catalog} ${zenith_default_designations}
   COMMAND zenith_catalog_builder_tool --stellarium ${ZENITH_STELLARIUM_DIR} --mag-limit 10.5
           -o ${zenith_default_catalog}
   DEPENDS zenith_catalog_builder_tool
@@ -23,4 +26,4 @@ add_custom_command(OUTPUT ${zenith_default_catalog}
   VERBATIM)
 add_custom_target(zenith_catalog_default ALL DEPENDS ${zenith_default_catalog})
 set_target_properties(zenith_catalog_default PROPERTIES ZENITH_CATALOG_FILE ${zenith_default_catalog})
-install(FILES ${zenith_default_catalog} DESTINATION ${CMAKE_INSTALL_DATADIR}/zenith)
+install(FILES ${zenith_default_catalog} ${zenith_default_designations} DESTINATION ${CMAKE_INSTALL_DATADIR}/zenith)

@@ -109,6 +109,7 @@ void run_calibrate(const CalibrateArgs& args) {
   std::optional<PreviousCalibration> previous;
   if (!args.previous.empty()) previous = load_previous_calibration(args.previous);
   OpenCatalog catalog(args.observing.catalog_file);
+  const StarDesignations designations = load_designations(catalog);
   context.catalog_path = args.observing.catalog_file.empty() ? default_catalog_path().string()
                                                              : args.observing.catalog_file;
   context.catalog_info = catalog.view().info();
@@ -161,7 +162,13 @@ void run_calibrate(const CalibrateArgs& args) {
       o.dir_ned = m.dir_ned;
       observations.push_back(o);
       const auto entry = catalog.view().star(m.catalog_id);
-      context.stars[m.catalog_id] = {m.vmag, entry.ok() ? entry->hip : 0u};
+      IdentifiedStarInfo& info = context.stars[m.catalog_id];
+      info.vmag = m.vmag;
+      if (entry.ok()) {
+        info.hip = entry->hip;
+        info.designation = designation_of(*entry);
+        info.name = designations.name_of(m.catalog_id);
+      }
     }
     if (progress.interactive()) {
       const bool enough =

@@ -35,7 +35,9 @@ struct CalibrationFrameRecord {
 // Catalog facts of an identified star.
 struct IdentifiedStarInfo {
   double vmag = 0.0;
-  std::uint32_t hip = 0;  // 0: a Tycho-2 star without a HIP number
+  std::uint32_t hip = 0;    // 0: a Tycho-2 star without a HIP number
+  std::string designation;  // "HIP 7572", or the J2000 place of a Tycho-2 star
+  std::string name;         // proper name, or "" where the designation file has none
 };
 
 // What the solution alone does not say.

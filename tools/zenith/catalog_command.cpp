@@ -88,7 +88,21 @@ void run_build(const BuildArgs& args) {
                                                          ": " + e.what() +
                                                          " — choose a writable path with -o");
   }
+  DesignationReport designations;
+  try {
+    designations = write_designations_beside(args.output, image,
+                                             default_star_names_path(options.stellarium_dir));
+  } catch (const std::exception& e) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       std::string("cannot write the designation file: ") + e.what() +
+                           " — choose a writable folder with -o");
+  }
   progress.finish();
+  if (!designations.names_found) {
+    std::cerr << "zenith: warning: " << designations.names_file.string()
+              << " not found, so the designation file has HIP numbers but no proper names — "
+                 "install stellarium-data (tools/setup.sh)\n";
+  }
   nlohmann::json files = nlohmann::json::array();
   for (const StarFileInfo& f : report.files) {
     files.push_back({{"name", f.name},
@@ -99,6 +113,8 @@ void run_build(const BuildArgs& args) {
   }
   const nlohmann::json out = {
       {"output", args.output},
+      {"designations", designations.path.string()},
+      {"named_stars", designations.named},
       {"files", files},
       {"stars_read", report.stars_read},
       {"hip_repeats_dropped", report.hip_repeats_dropped},
@@ -114,7 +130,7 @@ void run_build(const BuildArgs& args) {
     std::cout << out.dump(2) << "\n";
   } else {
     std::cout << args.output << ": " << report.stars_written << " stars, " << image.size()
-              << " bytes\n";
+              << " bytes; designations in " << designations.path.string() << "\n";
   }
 }
 
@@ -179,6 +195,7 @@ void run_cone(const ConeArgs& args) {
   const auto path = catalog_path(args.catalog);
   const OpenCatalog catalog(path.string());
   const catalog::CatalogView& view = catalog.view();
+  const StarDesignations designations = load_designations(catalog);
   const auto context = make_context(args);
   const double ra = args.ra_deg / kDegPerRad;
   const double dec = args.dec_deg / kDegPerRad;
@@ -203,6 +220,7 @@ void run_cone(const ConeArgs& args) {
                         {"ra_deg", s.ra_rad * kDegPerRad},
                         {"dec_deg", s.dec_rad * kDegPerRad},
                         {"parallax_mas", s.parallax_mas}};
+    j.update(designation_json(s, designations));
     if (s.has_proper_motion) {
       j["pm_ra_cosdec_mas_yr"] = s.pm_ra_cosdec_mas_per_yr;
       j["pm_dec_mas_yr"] = s.pm_dec_mas_per_yr;
@@ -211,8 +229,9 @@ void run_cone(const ConeArgs& args) {
       auto observed = context->observed(s);
       auto apparent = context->apparent(s);
       if (!observed || !apparent) {
-        throw CommandError(ExitStatus::kNoSolution,
-                           "no observed place for star " + std::to_string(s.id));
+        throw CommandError(ExitStatus::kNoSolution, "no observed place for " + designation_of(s) +
+                                                        " (catalog id " + std::to_string(s.id) +
+                                                        ")");
       }
       j["az_deg"] = observed->azimuth_rad * kDegPerRad;
       j["el_deg"] = observed->elevation_rad * kDegPerRad;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
@@ -129,9 +130,9 @@ catalog::ObservingConditions conditions_for(const ObservingOptions& o,
   return c;
 }
 
-OpenCatalog::OpenCatalog(const std::string& path) {
-  const std::filesystem::path p =
-      path.empty() ? default_catalog_path() : std::filesystem::path(path);
+OpenCatalog::OpenCatalog(const std::string& path)
+    : path_(path.empty() ? default_catalog_path() : std::filesystem::path(path)) {
+  const std::filesystem::path& p = path_;
   const std::string advice =
       " — give a catalog made by `zenith catalog build -o FILE` with --catalog, or leave "
       "--catalog out for the installed one";
@@ -148,6 +149,25 @@ OpenCatalog::OpenCatalog(const std::string& path) {
                            std::string(catalog::to_string(opened.error())) + advice);
   }
   view_ = *opened;
+}
+
+StarDesignations load_designations(const OpenCatalog& catalog) {
+  try {
+    return StarDesignations::read(designation_path_for(catalog.path()), catalog.view());
+  } catch (const std::exception& e) {
+    std::cerr << "zenith: warning: no star names: " << e.what()
+              << "; stars are named by HIP number or J2000 place only — rebuild the catalog "
+                 "with `zenith catalog build -o FILE`, which writes the designation file "
+                 "beside it\n";
+    return {};
+  }
+}
+
+nlohmann::json designation_json(const catalog::CatalogStar& star,
+                                const StarDesignations& designations) {
+  const std::string_view name = designations.name_of(star.id);
+  return {{"designation", designation_of(star)},
+          {"name", name.empty() ? nlohmann::json() : nlohmann::json(name)}};
 }
 
 std::string iso_from_utc(const catalog::UtcInstant& utc) {

@@ -5,7 +5,9 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -16,6 +18,7 @@
 #include "catalog/astrometry.h"
 #include "catalog/catalog.h"
 #include "hal/frame_file/frame_file.h"
+#include "tools/catalog_builder/designations.h"
 #include "tools/zenith/mapped_file.h"
 
 namespace zenith::tools {
@@ -79,11 +82,22 @@ class OpenCatalog {
  public:
   explicit OpenCatalog(const std::string& path);
   const catalog::CatalogView& view() const { return view_; }
+  const std::filesystem::path& path() const { return path_; }
 
  private:
+  std::filesystem::path path_;
   std::unique_ptr<MappedFile> file_;
   catalog::CatalogView view_;
 };
+
+// The designation file beside `catalog` (tools/catalog_builder/designations.h). When it is
+// missing or belongs to another catalog build, a warning on stderr says so and the table is
+// empty: stars are then named from the catalog alone (HIP number or J2000 place, no names).
+StarDesignations load_designations(const OpenCatalog& catalog);
+
+// {"designation": "HIP 7572", "name": "Mirach" or null} of a catalog star.
+nlohmann::json designation_json(const catalog::CatalogStar& star,
+                                const StarDesignations& designations);
 
 // ISO 8601 text of a UTC instant.
 std::string iso_from_utc(const catalog::UtcInstant& utc);

@@ -49,4 +49,11 @@ std::string scientific(double value, int digits) {
   return text;
 }
 
+std::string star_label(const nlohmann::json& star) {
+  const nlohmann::json& designation = star.value("designation", nlohmann::json());
+  if (!designation.is_string()) return "catalog id " + std::to_string(star.value("id", 0u));
+  const nlohmann::json& name = star.value("name", nlohmann::json());
+  return designation.get<std::string>() + (name.is_string() ? " " + name.get<std::string>() : "");
+}
+
 }  // namespace zenith::tools::report

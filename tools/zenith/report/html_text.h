@@ -2,6 +2,7 @@
 // shows numbers in fixed formats so that a reader compares like with like).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 
@@ -16,5 +17,10 @@ std::string fixed(double value, int decimals);
 
 // `value` in scientific notation with `digits` significant digits after the first.
 std::string scientific(double value, int digits);
+
+// How the report names an identified star of the result JSON (plain text, not escaped): its
+// designation and proper name ("HIP 32349 Sirius", "HIP 7572"), or "catalog id N" for a result
+// written before designations were recorded.
+std::string star_label(const nlohmann::json& star);
 
 }  // namespace zenith::tools::report

@@ -235,17 +235,16 @@ std::string comparison_section(const json& r) {
 }
 
 std::string star_table_section(const json& r) {
-  std::string s = "<table class=\"stars\"><tr>" + th("i") + th("frame") + th("star id") +
-                  th("HIP") + th("V") + th("x, y (px)") + th("α<sup>B</sup> (°)") + th("α (°)") +
-                  th("Δα (″)") + th("δ<sup>B</sup> (°)") + th("δ (°)") + th("Δδ (″)") +
-                  th("status") + "</tr>\n";
+  std::string s = "<table class=\"stars\"><tr>" + th("i") + th("frame") + th("star") +
+                  th("catalog id") + th("V") + th("x, y (px)") + th("α<sup>B</sup> (°)") +
+                  th("α (°)") + th("Δα (″)") + th("δ<sup>B</sup> (°)") + th("δ (°)") +
+                  th("Δδ (″)") + th("status") + "</tr>\n";
   std::size_t i = 0;
   for (const json& star : r["stars"]) {
     const bool rejected = star.value("rejected", false);
-    const std::uint32_t hip = star.value("hip", 0u);
     s += std::string("<tr") + (rejected ? " class=\"rejected\"" : "") + ">" +
          td(std::to_string(++i)) + td(std::to_string(star.value("frame", 0) + 1)) +
-         td(std::to_string(star.value("id", 0u))) + td(hip == 0 ? "—" : std::to_string(hip)) +
+         tl(esc(star_label(star))) + td(std::to_string(star.value("id", 0u))) +
          td(fixed(number(star, "vmag"), 2)) +
          td(fixed(number(star, "x_px"), 2) + ", " + fixed(number(star, "y_px"), 2)) +
          td(fixed(number(star, "alpha_b_deg"), 5)) + td(fixed(number(star, "alpha_deg"), 5)) +

@@ -151,7 +151,7 @@ std::string image_plane_svg(const nlohmann::json& result, std::size_t frame,
     }
     s += arrow(x, y, x + dx, y + dy, colour, id + (rejected ? "-rej" : "-kept"), 1.6);
     s += "<text x=\"" + n1(x + 15) + "\" y=\"" + n1(y - 8) + "\" font-size=\"12\" fill=\"" +
-         colour + "\">" + std::to_string(star["id"].get<std::uint32_t>()) + "</text></g>\n";
+         colour + "\">" + html_escape(star_label(star)) + "</text></g>\n";
   }
   s += scale_arrow(p, magnification, "#1f2937", id + "-scale");
   return s + "</svg>\n";
