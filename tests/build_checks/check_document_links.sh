@@ -55,6 +55,8 @@ for doc in documents:
             if placeholder.search(text) or text.startswith(("/", "~", "-", "..")) or "=" in text:
                 continue
             first = text.split("/", 1)[0]
+            if doc.count("/") == 0 and first in ("build", "out"):
+                continue  # build outputs in the tree, not files of the repository
             looks_like_path = ("/" in text and (first in top_level or
                                                 os.path.isdir(os.path.join(folder, first)))) or \
                               (text.endswith(".md") and "/" not in text)
