@@ -110,6 +110,7 @@ void run_calibrate(const CalibrateArgs& args) {
   std::optional<PreviousCalibration> previous;
   if (!args.previous.empty()) previous = load_previous_calibration(args.previous);
   OpenCatalog catalog(args.observing.catalog_file);
+  const StarDesignations designations = load_designations(catalog);
   context.catalog_path = args.observing.catalog_file.empty() ? default_catalog_path().string()
                                                              : args.observing.catalog_file;
   context.catalog_info = catalog.view().info();
@@ -164,7 +165,13 @@ void run_calibrate(const CalibrateArgs& args) {
       observations.push_back(o);
       snrs.push_back(m.snr);
       const auto entry = catalog.view().star(m.catalog_id);
-      context.stars[m.catalog_id] = {m.vmag, entry.ok() ? entry->hip : 0u};
+      IdentifiedStarInfo& info = context.stars[m.catalog_id];
+      info.vmag = m.vmag;
+      if (entry.ok()) {
+        info.hip = entry->hip;
+        info.designation = designation_of(*entry);
+        info.name = designations.name_of(m.catalog_id);
+      }
     }
     if (progress.interactive()) {
       const bool enough =
