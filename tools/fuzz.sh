@@ -10,8 +10,9 @@ cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DZENITH_BUILD_TOOLS=OFF -DZENITH_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build build/fuzz --target zenith_fuzzers -j2
 # The longest input each target's mutations may grow to, bytes (a FITS file is at least two
-# 2880-byte blocks; the catalog fuzzer fixes the CRCs of images up to 4096 bytes).
-declare -A max_len=([nmea_fuzzer]=256 [command_fuzzer]=256 [store_fuzzer]=256
+# 2880-byte blocks; the catalog fuzzer fixes the CRCs of images up to 4096 bytes; a flash image
+# whose six blocks each hold a whole 256-byte calibration record is 1680 bytes).
+declare -A max_len=([nmea_fuzzer]=256 [command_fuzzer]=256 [store_fuzzer]=2048
   [pgm_fuzzer]=1024 [fits_fuzzer]=11520 [catalog_fuzzer]=4096)
 for fuzzer in nmea_fuzzer command_fuzzer store_fuzzer pgm_fuzzer fits_fuzzer catalog_fuzzer; do
   echo "== $fuzzer (${seconds} s)"

@@ -1,7 +1,7 @@
 // The daemon in-process: its argument and sim-spec parsers, the state machine on a failing
 // camera (fault, restarts, giving up), and on the simulated sky: a calibration's status and
-// abort, a failed self-calibration leaving the stored factory calibration untouched, and
-// malformed input changing no setting.
+// abort, a failed self-calibration leaving the stored factory calibration untouched, CAL,GET
+// after CAL,DONE and on a version-1 record, and malformed input changing no setting.
 #include "firmware/daemon/daemon.h"
 
 #include <fcntl.h>
@@ -20,6 +20,7 @@
 #include "hal/clock/monotonic/monotonic_clock.h"
 #include "hal/frame_file/frame_file.h"
 #include "hal/serial/termios/termios_serial_port.h"
+#include "tests/calib/version_one_record.h"
 #include "tests/firmware/daemon_test_support.h"
 
 namespace zenith::firmware::daemon::test {
@@ -184,6 +185,24 @@ class DaemonTest : public ::testing::Test {
     daemon_ = std::make_unique<Daemon>(catalog_, *camera_, *serial_, flash_, clock_, config_);
     ASSERT_TRUE(daemon_->start().ok());
   }
+  // A one-frame, six-parameter factory calibration of the level base on the simulated sky
+  // (maintenance code "abcd" stored first); the fields of its $PZEN,CAL,DONE, or none.
+  std::vector<std::string> calibrate_factory_on_one_frame() {
+    {
+      store::CalibrationStore store(flash_);
+      EXPECT_TRUE(store.mount().ok());
+      const std::array<std::byte, 16> salt{};
+      EXPECT_TRUE(store.save_maintenance_key(protocol::make_maintenance_key("abcd", salt)).ok());
+    }
+    make_sim_daemon(sim_options(kSeedUtc, 0, 60.0));
+    if (!daemon_) return {};
+    send(site_commands() + nmea("PZEN,UNLOCK,abcd") + nmea("PZEN,CAL,FACTORY,6,1,0"));
+    EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+    const std::string out = output();
+    const auto done = lines_with(out, "$PZEN,CAL,DONE");
+    EXPECT_EQ(done.size(), 1u) << out;
+    return done.empty() ? std::vector<std::string>{} : done[0];
+  }
   std::string sim_options(const std::string& utc, int frames, double interval_s,
                           const std::string& extra = "") {
     return sim_camera(utc, frames, interval_s, 7, extra).substr(4);
@@ -273,26 +292,16 @@ TEST_F(DaemonTest, CalibrationStatusAndAbortLeaveTheStoreUntouched) {
 }
 
 TEST_F(DaemonTest, AnInvalidSelfCalibrationKeepsTheStoredFactoryCalibration) {
-  {
-    store::CalibrationStore store(flash_);
-    ASSERT_TRUE(store.mount().ok());
-    const std::array<std::byte, 16> salt{};
-    ASSERT_TRUE(store.save_maintenance_key(protocol::make_maintenance_key("abcd", salt)).ok());
-  }
-  make_sim_daemon(sim_options(kSeedUtc, 0, 60.0));
-  // A one-frame, six-parameter factory calibration of the level base.
-  send(site_commands() + nmea("PZEN,UNLOCK,abcd") + nmea("PZEN,CAL,FACTORY,6,1,0"));
-  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
-  std::string out = output();
-  ASSERT_EQ(lines_with(out, "$PZEN,CAL,DONE").size(), 1u) << out;
-  ASSERT_EQ(lines_with(out, "$PZEN,CAL,DONE")[0][3], "1") << out;
+  const auto factory_done = calibrate_factory_on_one_frame();
+  ASSERT_GE(factory_done.size(), 4u);
+  ASSERT_EQ(factory_done[3], "1");
   ASSERT_TRUE(daemon_->calibrated());
   const calib::CalibrationParams factory = daemon_->calibration();
   // The INS says the carrier is turned 15 deg: the solution's axis rotation is beyond the
   // verdict's limit, so nothing is stored.
   send(pashr(kSeedSecondsOfDay + 60.0, 15.0, 0.0, 0.0) + nmea("PZEN,CAL,SELF,6,1,0"));
   EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
-  out = output();
+  std::string out = output();
   const auto done = lines_with(out, "$PZEN,CAL,DONE");
   ASSERT_EQ(done.size(), 1u) << out;
   EXPECT_EQ(done[0][3], "0");
@@ -316,6 +325,79 @@ TEST_F(DaemonTest, AnInvalidSelfCalibrationKeepsTheStoredFactoryCalibration) {
   ASSERT_EQ(get.size(), 1u) << out;
   EXPECT_EQ(get[0][3], "FACTORY");
   EXPECT_EQ(lines_with(out, "$PZEN,CAL,PARAM").size(), 6u) << out;
+}
+
+// CAL,GET reports the residual RMS the calibration measured: RA and Dec exactly as CAL,DONE
+// sent them, x and y as the record keeps them (before record version 2 both axes were the
+// radial RMS / sqrt(2)).
+TEST_F(DaemonTest, CalGetReportsTheResidualRmsOfCalDone) {
+  const std::vector<std::string> done = calibrate_factory_on_one_frame();
+  ASSERT_GE(done.size(), 7u);
+  ASSERT_EQ(done[3], "1");
+  const auto stored = stored_calibration(flash_path_);
+  ASSERT_TRUE(stored.has_value());
+  ASSERT_TRUE(stored->params.axis_rms.has_value());
+
+  send(nmea("PZEN,CAL,GET"));
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const std::string out = output();
+  const auto get = lines_with(out, "$PZEN,ACK,CAL.GET");
+  ASSERT_EQ(get.size(), 1u) << out;
+  ASSERT_EQ(get[0].size(), 13u) << out;
+  EXPECT_EQ(get[0][6], done[4]);  // stars used
+  EXPECT_EQ(get[0][7], done[5]) << "RA RMS";
+  EXPECT_EQ(get[0][8], done[6]) << "Dec RMS";
+  EXPECT_EQ(get[0][9], "6");
+  const auto px = [](double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3f", value);
+    return std::string(text);
+  };
+  EXPECT_EQ(get[0][10], px(stored->params.axis_rms->x_px));
+  EXPECT_EQ(get[0][11], px(stored->params.axis_rms->y_px));
+  EXPECT_EQ(get[0][12], px(stored->params.rms_px));
+  // The two axes are measured separately, not one number twice.
+  EXPECT_NE(stored->params.axis_rms->x_px, stored->params.axis_rms->y_px);
+  std::printf("CAL,DONE RMS %s\" / %s\"; CAL,GET %s\" / %s\", x %s y %s radial %s px\n",
+              done[5].c_str(), done[6].c_str(), get[0][7].c_str(), get[0][8].c_str(),
+              get[0][10].c_str(), get[0][11].c_str(), get[0][12].c_str());
+}
+
+// A version-1 record (bytes the version-1 firmware stored) still loads and is applied; CAL,GET
+// leaves the per-axis fields it lacks empty and gives the radial RMS it has.
+TEST_F(DaemonTest, AVersionOneRecordLoadsAndCalGetLeavesItsMissingFieldsEmpty) {
+  const std::vector<std::byte> v1 = calib::testing::version_one_record();
+  {
+    store::CalibrationStore store(flash_);
+    ASSERT_TRUE(store.mount().ok());
+    ASSERT_TRUE(store.save_factory(v1).ok());
+  }
+  const auto expected = calib::CalibrationParams::parse(v1);
+  ASSERT_TRUE(expected.ok());
+  make_sim_daemon(sim_options(kSeedUtc, 0, 60.0));
+  ASSERT_TRUE(daemon_->calibrated());
+  EXPECT_EQ(daemon_->calibration(), *expected);
+  send(site_commands() + nmea("PZEN,CAL,GET"));
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const std::string out = output();
+  const auto get = lines_with(out, "$PZEN,ACK,CAL.GET");
+  ASSERT_EQ(get.size(), 1u) << out;
+  ASSERT_EQ(get[0].size(), 13u) << out;
+  EXPECT_EQ(get[0][3], "FACTORY");
+  EXPECT_EQ(get[0][5], "14");
+  EXPECT_EQ(get[0][6], "242");
+  for (const std::size_t missing : {7u, 8u, 10u, 11u}) {
+    EXPECT_TRUE(get[0][missing].empty()) << missing << ": " << out;
+  }
+  EXPECT_EQ(get[0][9], "14");
+  char radial[32];
+  std::snprintf(radial, sizeof radial, "%.3f", expected->rms_px);
+  EXPECT_EQ(get[0][12], radial);
+  EXPECT_EQ(lines_with(out, "$PZEN,CAL,PARAM").size(), 14u) << out;
+  // Its parameters are applied: the frame's attitude is the base's (status 0).
+  const auto att = lines_with(out, "$PZEN,ATT");
+  ASSERT_EQ(att.size(), 1u) << out;
+  EXPECT_EQ(att[0][11], "0");
 }
 
 TEST_F(DaemonTest, MalformedAndRandomInputNeverChangesSettingsOrState) {

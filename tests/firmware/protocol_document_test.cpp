@@ -135,9 +135,14 @@ TEST_F(ProtocolDocumentFormatTest, ResponsesAreWrittenAsDocumented) {
   expect_documented(format_ack(buffer_, weather, settings));
   expect_documented(format_ack(buffer_, command_of("$PZEN,GET,OUTPUT*48"), Settings{}));
   expect_documented(format_cal_status(buffer_, {CalibrationKind::kSelf, 3, 20, 41}));
-  expect_documented(format_cal_get(
-      buffer_,
-      {CalibrationKind::kFactory, 7, CalibrationModel::kFourteenParameter, 350, 0.82, 0.77, 14}));
+  expect_documented(
+      format_cal_get(buffer_, {CalibrationKind::kFactory, 7, CalibrationModel::kFourteenParameter,
+                               350, 0.82, 0.77, 14, 0.0712, 0.0657, 0.0968}));
+  CalibrationSummary version_one{CalibrationKind::kSelf, 3, CalibrationModel::kSixParameter, 40};
+  version_one.parameter_count = 6;
+  version_one.rms_radial_px = 0.0968;
+  version_one.per_axis_stored = false;
+  expect_documented(format_cal_get(buffer_, version_one));
   expect_documented(format_cal_param(buffer_, 7, 3, -1.25e-5));
   expect_documented(format_nak(buffer_, CommandId::kCalFactory, NakCode::kLocked));
   expect_documented(format_nak(buffer_, CommandId::kUnknown, NakCode::kUnknownCommand));

@@ -84,10 +84,18 @@ TEST_F(ResponseTest, CalibrationReports) {
   EXPECT_EQ(clipped->size(), kMaxSentenceChars);
   EXPECT_EQ(line(format_cal_status(buffer_, {CalibrationKind::kSelf, 3, 20, 41})),
             expected("PZEN,ACK,CAL.STATUS,SELF,3,20,41"));
-  EXPECT_EQ(
-      line(format_cal_get(buffer_, {CalibrationKind::kFactory, 7,
-                                    CalibrationModel::kFourteenParameter, 350, 0.82, 0.77, 14})),
-      expected("PZEN,ACK,CAL.GET,FACTORY,7,14,350,0.82,0.77,14"));
+  EXPECT_EQ(line(format_cal_get(
+                buffer_, {CalibrationKind::kFactory, 7, CalibrationModel::kFourteenParameter, 350,
+                          0.82, 0.77, 14, 0.0712, 0.0657, 0.0968})),
+            expected("PZEN,ACK,CAL.GET,FACTORY,7,14,350,0.82,0.77,14,0.071,0.066,0.097"));
+  // A version-1 record: the per-axis fields are empty, the radial RMS is what it stored.
+  CalibrationSummary v1{CalibrationKind::kSelf, 3, CalibrationModel::kSixParameter, 40};
+  v1.rms_ra_arcsec = v1.rms_dec_arcsec = v1.rms_x_px = v1.rms_y_px = 0.5;  // must not appear
+  v1.rms_radial_px = 0.0968;
+  v1.parameter_count = 6;
+  v1.per_axis_stored = false;
+  EXPECT_EQ(line(format_cal_get(buffer_, v1)),
+            expected("PZEN,ACK,CAL.GET,SELF,3,6,40,,,6,,,0.097"));
   EXPECT_EQ(line(format_cal_param(buffer_, 7, 3, -1.25e-5)),
             expected("PZEN,CAL,PARAM,7,3,-1.250000000e-05"));
 }

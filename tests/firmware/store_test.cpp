@@ -1,12 +1,15 @@
 // CalibrationStore on the in-memory NOR flash: slots, boot selection, factory protection,
-// restore, corruption and read-back verification.
+// restore, corruption and read-back verification, and calibration records of both versions.
 #include <gtest/gtest.h>
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
+#include "calib/calibration_params.h"
 #include "firmware/protocol/sha256.h"
 #include "firmware/store/calibration_store.h"
+#include "tests/calib/version_one_record.h"
 #include "tests/firmware/store_test_flash.h"
 
 namespace zenith::firmware::store {
@@ -110,6 +113,39 @@ TEST_F(StoreTest, NewestRecordWinsAcrossFactoryAndSelf) {
   ASSERT_TRUE(store_.save_factory(factory2).ok());
   EXPECT_EQ(store_.active().origin, CalibrationOrigin::kFactory);
   EXPECT_EQ(reboot_and_read(), factory2);
+}
+
+// The store keeps calibration records of both versions as they are: a version-1 factory record
+// (bytes the version-1 firmware wrote) and a version-2 self-calibration over it; the newest is
+// active, RESTORE goes back to the version-1 one, and each reads as its version says.
+TEST_F(StoreTest, KeepsCalibrationRecordsOfVersionOneAndTwo) {
+  ASSERT_TRUE(store_.mount().ok());
+  const std::vector<std::byte> v1 = calib::testing::version_one_record();
+  ASSERT_EQ(v1.size(), calib::kCalibrationRecordSize);
+  ASSERT_TRUE(store_.save_factory(v1).ok());
+  auto self = calib::CalibrationParams::parse(v1);
+  ASSERT_TRUE(self.ok());
+  self->stars_used = 120;
+  self->axis_rms = calib::AxisResidualRms{0.93, 0.74, 0.071, 0.058};
+  std::vector<std::byte> v2(calib::kCalibrationRecordSize);
+  self->serialise(std::span<std::byte, calib::kCalibrationRecordSize>(v2));
+  ASSERT_TRUE(store_.save_self(v2).ok());
+
+  const std::vector<std::byte> active = reboot_and_read();
+  EXPECT_EQ(active, v2);
+  const auto newest = calib::CalibrationParams::parse(active);
+  ASSERT_TRUE(newest.ok());
+  EXPECT_EQ(*newest, *self);
+  ASSERT_TRUE(newest->axis_rms.has_value());
+  EXPECT_EQ(newest->axis_rms->dec_arcsec, 0.74);
+
+  ASSERT_TRUE(store_.restore_previous().ok());
+  const std::vector<std::byte> restored = reboot_and_read();
+  EXPECT_EQ(restored, v1);
+  const auto old = calib::CalibrationParams::parse(restored);
+  ASSERT_TRUE(old.ok());
+  EXPECT_FALSE(old->axis_rms.has_value());
+  EXPECT_EQ(old->stars_used, 242u);
 }
 
 TEST_F(StoreTest, RestoreGoesBackOneRecordAndTwiceReturns) {

@@ -11,7 +11,8 @@ add_custom_target(zenith_fuzzers)
 set(nmea_fuzzer_sources ${zenith_fuzz_protocol_sources})
 set(command_fuzzer_sources ${zenith_fuzz_protocol_sources})
 set(store_fuzzer_sources ${PROJECT_SOURCE_DIR}/firmware/store/calibration_store.cpp
-  ${PROJECT_SOURCE_DIR}/firmware/protocol/sha256.cpp ${PROJECT_SOURCE_DIR}/calib/crc32c.cpp)
+  ${PROJECT_SOURCE_DIR}/firmware/protocol/sha256.cpp ${PROJECT_SOURCE_DIR}/calib/crc32c.cpp
+  ${PROJECT_SOURCE_DIR}/calib/calibration_params.cpp)
 set(catalog_fuzzer_sources ${PROJECT_SOURCE_DIR}/catalog/catalog.cpp
   ${PROJECT_SOURCE_DIR}/calib/crc32c.cpp)
 set(zenith_fuzz_frame_file_sources ${PROJECT_SOURCE_DIR}/hal/frame_file/pgm.cpp
@@ -27,6 +28,8 @@ foreach(fuzzer nmea_fuzzer command_fuzzer store_fuzzer catalog_fuzzer pgm_fuzzer
   add_dependencies(zenith_fuzzers ${fuzzer})
 endforeach()
 target_link_libraries(catalog_fuzzer PRIVATE Eigen3::Eigen)
+# The calibration record's mapping functions (projection, model) come from the library.
+target_link_libraries(store_fuzzer PRIVATE zenith_calib)
 foreach(fuzzer pgm_fuzzer fits_fuzzer)
   target_link_libraries(${fuzzer} PRIVATE PkgConfig::CFITSIO)
 endforeach()

@@ -1,12 +1,15 @@
 // libFuzzer target: arbitrary bytes as the flash image under the calibration store (flash is
 // outside input too: it can be corrupted or written by another firmware). Checks that mount
-// never fails on content, that an active record reads back with its length and CRC, and that
-// a save after any image is what the next mount loads.
+// never fails on content, that an active record reads back with its length and CRC, that the
+// calibration record reader takes any active record safely (a version-2 one with its per-axis
+// RMS, a version-1 one without, and writes each back as the same version), and that a save
+// (a version-2 calibration record) after any image is what the next mount loads.
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 
+#include "calib/calibration_params.h"
 #include "firmware/store/calibration_store.h"
 
 namespace {
@@ -68,6 +71,46 @@ class RamFlash : public hal::Flash {
   std::array<bool, kSlotCount> locked_{};
 };
 
+using RecordBytes = std::array<std::byte, calib::kCalibrationRecordSize>;
+
+std::uint16_t version_of(const RecordBytes& record) {
+  return static_cast<std::uint16_t>(std::uint16_t(record[4]) | std::uint16_t(record[5]) << 8);
+}
+
+// Whatever the record reader accepts it writes back as the version it read, and what it writes
+// it reads again to the same bytes (compared as bytes: the fields may hold NaNs).
+void check_record(std::span<const std::byte> bytes) {
+  const auto parsed = calib::CalibrationParams::parse(bytes);
+  if (!parsed.ok()) return;
+  const std::uint16_t version =
+      static_cast<std::uint16_t>(std::uint16_t(bytes[4]) | std::uint16_t(bytes[5]) << 8);
+  check(parsed->axis_rms.has_value() == (version == 2));
+  RecordBytes written;
+  parsed->serialise(written);
+  check(version_of(written) == version);
+  const auto again = calib::CalibrationParams::parse(written);
+  check(again.ok() && again->axis_rms.has_value() == parsed->axis_rms.has_value());
+  RecordBytes rewritten;
+  again->serialise(rewritten);
+  check(written == rewritten);
+}
+
+// The record a save writes: a version-2 calibration record.
+const RecordBytes& fresh_record() {
+  static const RecordBytes bytes = [] {
+    calib::CalibrationParams params;
+    params.model.c = 384.0;
+    params.model.f = 288.0;
+    params.stars_used = 40;
+    params.rms_px = 0.09;
+    params.axis_rms = calib::AxisResidualRms{0.81, 0.66, 0.071, 0.058};
+    RecordBytes out;
+    params.serialise(out);
+    return out;
+  }();
+  return bytes;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -85,10 +128,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (store.calibrated()) {
     const auto read = store.read_active(record);
     check(read.ok() && *read == store.active().length_bytes);
+    check_record(std::span(record).first(*read));
     (void)store.restore_previous();
   }
   (void)store.load_maintenance_key();
-  const std::array<std::byte, 3> fresh{std::byte{1}, std::byte{2}, std::byte{3}};
+  const RecordBytes& fresh = fresh_record();
   const auto saved = store.save_self(fresh);
   if (!saved) {
     check(saved.error() == StoreError::kSequenceExhausted);
@@ -97,6 +141,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   CalibrationStore rebooted(flash);
   check(rebooted.mount().ok());
   const auto read = rebooted.read_active(record);
-  check(read.ok() && *read == fresh.size() && record[2] == std::byte{3});
+  check(read.ok() && *read == fresh.size());
+  check(std::memcmp(record.data(), fresh.data(), fresh.size()) == 0);
+  const auto loaded = calib::CalibrationParams::parse(std::span(record).first(*read));
+  check(loaded.ok() && loaded->axis_rms.has_value() && loaded->axis_rms->dec_arcsec == 0.66);
   return 0;
 }

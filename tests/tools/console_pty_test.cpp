@@ -125,6 +125,10 @@ TEST_F(ConsoleOnPty, DrivesAFullFactoryCalibration) {
   EXPECT_TRUE(std::regex_search(get.out, std::regex("ACK CAL.GET: factory calibration #[0-9]+, "
                                                     "model 14, [0-9]+ stars.*14 parameters")))
       << get.out;
+  // The stored record's RMS is the one CAL DONE reported, per axis.
+  EXPECT_TRUE(
+      contains(get.out, "residual RMS " + done[2].str() + "\" RA, " + done[3].str() + "\" Dec (x "))
+      << get.out;
   for (const char* name : {"  a = ", "  f = ", "  k14 = ", "  k27 = "}) {
     EXPECT_TRUE(contains(get.out, name)) << name << "\n" << get.out;
   }

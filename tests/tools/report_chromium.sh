@@ -134,7 +134,28 @@ assert "CAL,GET transcript (sequence 7)" in by_transcript["kind"], by_transcript
 assert abs(by_record["max_shift_arcsec"] - by_transcript["max_shift_arcsec"]) < 0.01
 assert "CAL,GET transcript" in open(sys.argv[3], encoding="utf-8").read()
 print(f"CAL,GET transcript as previous: {by_transcript['max_shift_arcsec']:.2f}\" (record {by_record['max_shift_arcsec']:.2f}\")")
+# This transcript has the ACK of firmware before record version 2 (its RA and Dec were the
+# radial RMS / sqrt(2)): no RMS is taken from it.
+assert by_transcript["residual_rms"] is None and by_transcript["rms_px"] is None, by_transcript
+assert "firmware before record version 2" in by_transcript["residual_rms_missing"]
 PY
+
+# The previous calibration's residual RMS is the one it stored: per axis from the version-2
+# record of the first calibration (its own numbers), "not stored" from a version-1 record.
+python3 - "$work/first.json" "$work/result.json" "$out/report.html" <<'PY'
+import json, sys
+first = json.load(open(sys.argv[1]))
+stored = json.load(open(sys.argv[2]))["comparison"]["residual_rms"]
+want = {"ra_arcsec": first["residual_rms_arcsec"]["ra"], "dec_arcsec": first["residual_rms_arcsec"]["dec"],
+        "x_px": first["residual_rms_px"]["x"], "y_px": first["residual_rms_px"]["y"]}
+assert stored == want, (stored, want)
+text = f"residual RMS {want['ra_arcsec']:.2f}″ RA / {want['dec_arcsec']:.2f}″ Dec"
+assert text in open(sys.argv[3], encoding="utf-8").read(), text
+print(f"previous record: {text}, {want['x_px']:.3f} / {want['y_px']:.3f} px")
+PY
+"$zenith" report "$work/result.json" -o "$work/v1.html" --quiet \
+  --previous "$data/../../data/calibration_record_v1.zcal"
+grep -q "residual RMS per axis not stored in a version-1 record, radial RMS 0\.[0-9]* px" "$work/v1.html"
 
 # The comparison's arithmetic: a previous calibration that differs only by c + 1 px maps the
 # centre one pixel away in x', i.e. atan(p_x / f) = 10.856" for the seed's optics.

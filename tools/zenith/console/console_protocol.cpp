@@ -106,6 +106,23 @@ std::string origin_text(const std::string& kind) {
   return kind;
 }
 
+// The residual RMS of a CAL.GET answer: per axis as the calibration measured them, or why not.
+std::string stored_rms_text(const DeviceLine& ack) {
+  const auto f = [&](std::size_t i) { return field(ack, i); };
+  if (ack.fields.size() < 12) {
+    // Firmware before the version-2 record sent only RA and Dec, both from the radial RMS.
+    return "residual RMS " + f(6) + "\" RA, " + f(7) +
+           "\" Dec (older firmware: both derived from the radial RMS)";
+  }
+  const std::string radial = "radial " + f(11) + " px";
+  if (f(6).empty()) {
+    return "residual RMS per axis not stored (a version-1 record; a new calibration stores it), " +
+           radial;
+  }
+  return "residual RMS " + f(6) + "\" RA, " + f(7) + "\" Dec (x " + f(9) + ", y " + f(10) +
+         " px; " + radial + ")";
+}
+
 const char* const kParameterNames[] = {"a",   "b",   "c",   "d",   "e",   "f",   "k14",
                                        "k15", "k16", "k17", "k24", "k25", "k26", "k27"};
 
@@ -185,7 +202,7 @@ std::string ack_message(const DeviceLine& ack) {
     values = calibration_progress(ack);
   } else if (command == "CAL.GET") {
     values = origin_text(f(2)) + " calibration #" + f(3) + ", model " + f(4) + ", " + f(5) +
-             " stars, residual RMS " + f(6) + "\" RA, " + f(7) + "\" Dec, " + f(8) + " parameters";
+             " stars, " + stored_rms_text(ack) + ", " + f(8) + " parameters";
   } else if (command.ends_with(".BASE")) {
     values = "base heading " + f(2) + ", pitch " + f(3) + ", roll " + f(4) + " deg";
   } else if (command.ends_with(".WEATHER")) {

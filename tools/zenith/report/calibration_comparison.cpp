@@ -7,6 +7,7 @@
 #include <iterator>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -48,7 +49,12 @@ PreviousCalibration from_record(const std::string& path, const std::vector<char>
                            std::string(calib::to_string(parsed.error())) +
                            "); give the file `zenith calibrate -o` wrote or a --json result");
   }
-  return {path, "calibration record", *parsed, iso_from_unix_s(parsed->solved_unix_s)};
+  PreviousCalibration previous{path, "calibration record", *parsed,
+                               iso_from_unix_s(parsed->solved_unix_s)};
+  if (!parsed->axis_rms) {
+    previous.axis_rms_missing = "not stored in a version-1 record";
+  }
+  return previous;
 }
 
 PreviousCalibration from_json(const std::string& path, const std::vector<char>& bytes) {
@@ -71,9 +77,11 @@ PreviousCalibration from_json(const std::string& path, const std::vector<char>& 
   return previous;
 }
 
-// A saved terminal transcript of $PZEN,CAL,GET: the ACK (origin, sequence, model, stars, rms,
-// parameter count) and one $PZEN,CAL,PARAM per parameter in the daemon's order a, b, c, d, e,
-// f, k14..k17, k24..k27. Lines that are not verified sentences are skipped.
+// A saved terminal transcript of $PZEN,CAL,GET: the ACK (origin, sequence, model, stars, RA and
+// Dec RMS, parameter count, then x, y and radial RMS) and one $PZEN,CAL,PARAM per parameter in
+// the daemon's order a, b, c, d, e, f, k14..k17, k24..k27. Firmware before record version 2
+// ended the ACK at the parameter count, with RA and Dec derived from the radial RMS: those are
+// not taken as measured. Lines that are not verified sentences are skipped.
 PreviousCalibration from_cal_get(const std::string& path, const std::vector<char>& bytes) {
   namespace protocol = firmware::protocol;
   static constexpr std::array<const char*, calib::kCovarianceSize> kOrder = {
@@ -81,6 +89,8 @@ PreviousCalibration from_cal_get(const std::string& path, const std::vector<char
   std::map<std::string, double> values;
   std::uint32_t sequence = 0, count = 0, model = 0, stars = 0;
   bool have_ack = false;
+  std::optional<calib::AxisResidualRms> axis_rms;
+  std::optional<double> rms_px;
   std::istringstream lines(std::string(bytes.begin(), bytes.end()));
   for (std::string line; std::getline(lines, line);) {
     // Terminal logs keep the sentence's CR (getline took the LF).
@@ -90,13 +100,21 @@ PreviousCalibration from_cal_get(const std::string& path, const std::vector<char
     const auto parsed = protocol::parse_sentence(std::string_view(line).substr(begin));
     if (!parsed.ok() || parsed->type != protocol::SentenceType::kPzen) continue;
     const auto& f = parsed->fields;
-    if (f.size() == 9 && f[0] == "ACK" && f[1] == "CAL.GET") {
+    if ((f.size() == 9 || f.size() == 12) && f[0] == "ACK" && f[1] == "CAL.GET") {
       have_ack = true;
       values.clear();
       sequence = protocol::parse_unsigned(f[3]).value_or(0);
       model = protocol::parse_unsigned(f[4]).value_or(0);
       stars = protocol::parse_unsigned(f[5]).value_or(0);
       count = protocol::parse_unsigned(f[8]).value_or(0);
+      axis_rms.reset();
+      rms_px.reset();
+      if (f.size() == 12) {
+        rms_px = protocol::parse_decimal(f[11]);
+        const auto ra = protocol::parse_decimal(f[6]), dec = protocol::parse_decimal(f[7]);
+        const auto x = protocol::parse_decimal(f[9]), y = protocol::parse_decimal(f[10]);
+        if (ra && dec && x && y) axis_rms = calib::AxisResidualRms{*ra, *dec, *x, *y};
+      }
     } else if (have_ack && f.size() == 5 && f[0] == "CAL" && f[1] == "PARAM" &&
                protocol::parse_unsigned(f[2]) == sequence) {
       const auto index = protocol::parse_unsigned(f[3]);
@@ -118,10 +136,26 @@ PreviousCalibration from_cal_get(const std::string& path, const std::vector<char
     *fields[i] = values[std::string(calib::kParameterNames[i])];
   }
   c.stars_used = stars;
+  c.rms_px = rms_px.value_or(0.0);
+  c.axis_rms = axis_rms;
   PreviousCalibration previous{
       path, "$PZEN,CAL,GET transcript (sequence " + std::to_string(sequence) + ")", c, ""};
   previous.optics_known = false;
+  previous.rms_px_known = rms_px.has_value();
+  if (!axis_rms) {
+    previous.axis_rms_missing = rms_px ? "not stored in the device's version-1 record"
+                                       : "not in this CAL,GET answer (firmware before record "
+                                         "version 2 derived RA and Dec from the radial RMS)";
+  }
   return previous;
+}
+
+nlohmann::json residual_rms_json(const std::optional<calib::AxisResidualRms>& rms) {
+  if (!rms) return nullptr;
+  return {{"ra_arcsec", rms->ra_arcsec},
+          {"dec_arcsec", rms->dec_arcsec},
+          {"x_px", rms->x_px},
+          {"y_px", rms->y_px}};
 }
 
 }  // namespace
@@ -148,6 +182,13 @@ calib::CalibrationParams params_from_result(const nlohmann::json& result) {
     }
     c.stars_used = result.value("stars_used", 0u);
     c.rms_px = result.value("residual_rms_radial_px", 0.0);
+    if (result.contains("residual_rms_arcsec") && result.contains("residual_rms_px")) {
+      const nlohmann::json& arcsec = result["residual_rms_arcsec"];
+      const nlohmann::json& px = result["residual_rms_px"];
+      c.axis_rms =
+          calib::AxisResidualRms{arcsec.at("ra").get<double>(), arcsec.at("dec").get<double>(),
+                                 px.at("x").get<double>(), px.at("y").get<double>()};
+    }
     c.max_corner_sigma_px = result.value("max_corner_sigma_px", 0.0);
   } catch (const nlohmann::json::exception& e) {
     throw CommandError(ExitStatus::kUnreadableInput,
@@ -210,7 +251,9 @@ nlohmann::json compare_with_previous(const nlohmann::json& current_result,
           {"kind", previous.kind},
           {"model", static_cast<int>(before.model.model)},
           {"stars_used", before.stars_used},
-          {"rms_px", before.rms_px},
+          {"rms_px", previous.rms_px_known ? nlohmann::json(before.rms_px) : nlohmann::json()},
+          {"residual_rms", residual_rms_json(before.axis_rms)},
+          {"residual_rms_missing", previous.axis_rms_missing},
           {"solved_utc", previous.solved_utc},
           {"same_optics", before.optics == current.optics},
           {"optics_known", previous.optics_known},

@@ -20,6 +20,9 @@ struct PreviousCalibration {
   calib::CalibrationParams params;
   std::string solved_utc;    // empty when unknown
   bool optics_known = true;  // false: a CAL,GET transcript, compared with this one's optics
+  bool rms_px_known = true;  // false: a CAL,GET transcript of firmware before record version 2
+  // Why params.axis_rms is empty (a version-1 record, older firmware's CAL,GET answer).
+  std::string axis_rms_missing{};
 };
 
 // Reads `path`, telling the kinds apart by their first bytes (a transcript by its CAL.GET
@@ -31,9 +34,11 @@ PreviousCalibration load_previous_calibration(const std::string& path);
 // The calibration of a `zenith calibrate --json` result (params, model, optics).
 calib::CalibrationParams params_from_result(const nlohmann::json& result);
 
-// {"path", "kind", "model", "stars_used", "rms_px", "solved_utc", "points": [{"name", "x_px",
-// "y_px", "shift_arcsec", "shift_x_px", "shift_y_px"}...], "max_shift_arcsec", "params":
-// [{"name", "previous", "current"}...]} for the result `current` against `previous`.
+// {"path", "kind", "model", "stars_used", "rms_px" (null when unknown), "residual_rms"
+// ({"ra_arcsec", "dec_arcsec", "x_px", "y_px"} or null), "residual_rms_missing" (why it is
+// null), "solved_utc", "points": [{"name", "x_px", "y_px", "shift_arcsec", "shift_x_px",
+// "shift_y_px"}...], "max_shift_arcsec", "params": [{"name", "previous", "current"}...]} for the
+// result `current` against `previous`.
 nlohmann::json compare_with_previous(const nlohmann::json& current,
                                      const PreviousCalibration& previous);
 

@@ -59,6 +59,21 @@ std::string param_unit(const std::string& name) {
 
 std::string utc_text(const std::string& iso) { return iso.empty() ? "unknown" : esc(iso); }
 
+// The previous calibration's residual RMS as it was stored, or why a value is not known.
+std::string previous_rms_text(const json& c) {
+  const std::string radial = c.contains("rms_px") && c["rms_px"].is_number()
+                                 ? "radial RMS " + fixed(number(c, "rms_px"), 3) + " px"
+                                 : "radial RMS not known";
+  if (!c.contains("residual_rms") || !c["residual_rms"].is_object()) {
+    return "residual RMS per axis " + esc(c.value("residual_rms_missing", "not known")) + ", " +
+           radial;
+  }
+  const json& a = c["residual_rms"];
+  return "residual RMS " + fixed(number(a, "ra_arcsec"), 2) + "″ RA / " +
+         fixed(number(a, "dec_arcsec"), 2) + "″ Dec, " + fixed(number(a, "x_px"), 3) + " / " +
+         fixed(number(a, "y_px"), 3) + " px (x / y), " + radial;
+}
+
 }  // namespace
 
 std::string verdict_section(const json& r) {
@@ -200,11 +215,11 @@ std::string comparison_section(const json& r) {
            "to see what changed.</p>\n";
   }
   const json& c = r["comparison"];
-  std::string s =
-      "<p>Previous: " + esc(c.value("kind", "")) + " <code>" + esc(c.value("path", "")) +
-      "</code>, model " + std::to_string(c.value("model", 0)) + ", " +
-      std::to_string(c.value("stars_used", 0)) + " stars, radial RMS " +
-      fixed(number(c, "rms_px"), 3) + " px, solved " + utc_text(c.value("solved_utc", "")) + ".";
+  std::string s = "<p>Previous: " + esc(c.value("kind", "")) + " <code>" +
+                  esc(c.value("path", "")) + "</code>, model " +
+                  std::to_string(c.value("model", 0)) + ", " +
+                  std::to_string(c.value("stars_used", 0)) + " stars, " + previous_rms_text(c) +
+                  ", solved " + utc_text(c.value("solved_utc", "")) + ".";
   if (!c.value("optics_known", true)) {
     s += " Its optics are not in a CAL,GET answer: this calibration's optics are assumed.";
   } else if (!c.value("same_optics", true)) {
