@@ -11,6 +11,12 @@ function(zenith_add_test_binary name)
 endfunction()
 
 if(ZENITH_BUILD_TESTS)
+  # The heap allocation counter of the no-allocation tests (tests/support/heap_counter.h): a
+  # test binary that links it has its operator new replaced and its C allocation calls wrapped.
+  add_library(zenith_test_heap_counter OBJECT support/heap_counter.cpp)
+  target_link_libraries(zenith_test_heap_counter PUBLIC zenith_common)
+  target_link_options(zenith_test_heap_counter INTERFACE
+    -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=aligned_alloc,--wrap=posix_memalign)
   add_subdirectory(calib)
   add_subdirectory(catalog)
   add_subdirectory(hal)

@@ -1,123 +1,31 @@
-// Proves that solve_calibration, the calibration record and its mapping use no heap: this test
-// binary replaces the global operator new (and, where the C library allows and no sanitizer
-// owns malloc, malloc/calloc/realloc, which Eigen uses) with counting versions, and switches
-// on Eigen's runtime no-malloc check around the calls.
+// Proves that solve_calibration, the calibration record and its mapping use no heap: the test
+// binary counts every operator new and C allocation call (tests/support/heap_counter.h, in
+// every build type), and Eigen's runtime no-malloc check is on around the calls too (it stops
+// at the first Eigen allocation in builds with assertions).
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
-#include <atomic>
-#include <cstdlib>
 #include <memory>
-#include <new>
 #include <random>
 #include <vector>
 
 #include "calib/calibration.h"
 #include "calib/calibration_params.h"
 #include "tests/calib/synthetic_sky.h"
-
-namespace {
-
-std::atomic<std::size_t> g_new_calls{0};
-std::atomic<std::size_t> g_malloc_calls{0};
-
-void* counted_new(std::size_t size) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-
-void* counted_aligned_new(std::size_t size, std::align_val_t align) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  const auto alignment = static_cast<std::size_t>(align);
-  const std::size_t rounded = (size + alignment - 1) / alignment * alignment;
-  if (void* p = std::aligned_alloc(alignment, rounded == 0 ? alignment : rounded)) return p;
-  throw std::bad_alloc();
-}
-
-}  // namespace
-
-void* operator new(std::size_t size) { return counted_new(size); }
-void* operator new[](std::size_t size) { return counted_new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  return counted_aligned_new(size, align);
-}
-void* operator new[](std::size_t size, std::align_val_t align) {
-  return counted_aligned_new(size, align);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-#if defined(__SANITIZE_ADDRESS__)
-#define ZENITH_COUNTS_MALLOC 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define ZENITH_COUNTS_MALLOC 0
-#endif
-#endif
-#if !defined(ZENITH_COUNTS_MALLOC) && defined(__GLIBC__)
-#define ZENITH_COUNTS_MALLOC 1
-// glibc's own entry points: the replacements below count and forward to them, so blocks from
-// either are freed by the same free().
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t count, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* malloc(std::size_t size) {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}
-#endif
-#if !defined(ZENITH_COUNTS_MALLOC)
-#define ZENITH_COUNTS_MALLOC 0
-#endif
+#include "tests/support/heap_counter.h"
 
 namespace zenith::calib {
 namespace {
 
-struct HeapCounts {
-  std::size_t new_calls;
-  std::size_t malloc_calls;
-};
-HeapCounts heap_counts() {
-  return {g_new_calls.load(std::memory_order_relaxed),
-          g_malloc_calls.load(std::memory_order_relaxed)};
-}
-
-TEST(NoAllocation, CountersSeeAllocations) {
-  // The counters work: a vector and an Eigen dynamic matrix are counted.
-  const HeapCounts before = heap_counts();
+TEST(NoAllocation, CounterSeesAllocations) {
+  // The counter works: a vector and an Eigen dynamic matrix are counted.
+  EXPECT_TRUE(test_heap::counts_allocations());
+  const std::size_t before = test_heap::allocation_count();
   auto vector = std::make_unique<std::vector<int>>(100, 1);
-  EXPECT_GT(heap_counts().new_calls, before.new_calls);
+  const std::size_t after_vector = test_heap::allocation_count();
+  EXPECT_GE(after_vector, before + 2);
   Eigen::MatrixXd m = Eigen::MatrixXd::Ones(30, 30);
-  EXPECT_GT(heap_counts().new_calls + heap_counts().malloc_calls,
-            before.new_calls + before.malloc_calls + 1);
-  if (ZENITH_COUNTS_MALLOC) {
-    EXPECT_GT(heap_counts().malloc_calls, before.malloc_calls);
-  }
+  EXPECT_GT(test_heap::allocation_count(), after_vector);
   EXPECT_EQ(m.sum(), 900.0);
   EXPECT_EQ(vector->size(), 100u);
 }
@@ -142,7 +50,7 @@ TEST(NoAllocation, SolveRecordAndMappingUseNoHeap) {
        {CalibrationModel::kSixParameter, CalibrationModel::kFourteenParameter}) {
     SolveOptions options;
     options.model = model;
-    const HeapCounts before = heap_counts();
+    const std::size_t before = test_heap::allocation_count();
     Eigen::internal::set_is_malloc_allowed(false);
     const auto status = solve_calibration(stars, frames, options, *workspace, *solution);
     const CalibrationParams params = CalibrationParams::from_solution(*solution, options.optics);
@@ -152,7 +60,7 @@ TEST(NoAllocation, SolveRecordAndMappingUseNoHeap) {
     const auto back = params.measured_from_base(dir_base);
     const Eigen::Vector2d sigma = solution->predicted_sigma_px({383.5, 287.5});
     Eigen::internal::set_is_malloc_allowed(true);
-    const HeapCounts after = heap_counts();
+    const std::size_t after = test_heap::allocation_count();
 
     ASSERT_TRUE(status.ok()) << to_string(status.error());
     EXPECT_GE(solution->quality.stars_rejected, 1u);
@@ -160,8 +68,7 @@ TEST(NoAllocation, SolveRecordAndMappingUseNoHeap) {
     ASSERT_TRUE(back.ok());
     EXPECT_NEAR((*back - Eigen::Vector2d(120.0, -80.0)).norm(), 0.0, 1e-8);
     EXPECT_GT(sigma.x(), 0.0);
-    EXPECT_EQ(after.new_calls, before.new_calls) << to_string(model);
-    EXPECT_EQ(after.malloc_calls, before.malloc_calls) << to_string(model);
+    EXPECT_EQ(after, before) << to_string(model);
   }
 }
 

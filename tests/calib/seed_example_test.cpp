@@ -153,10 +153,21 @@ TEST(SeedExample, ZenithOfDateMatchesThePaper) {
   const Epoch epoch = seed_epoch();
   const double alpha0_deg = (22.0 + 36.0 / 60.0 + 57.5 / 3600.0);
   EXPECT_NEAR(epoch.last_rad / kDeg, alpha0_deg, 15.0 / 3600.0);
-  // The zenith, observed, is straight up.
+  // The zenith of date this test's sky is built with (straight up in ned through its
+  // r_eq_from_ned) against astropy's: RA = local apparent sidereal time (IAU 2006/2000A,
+  // UT1 = UTC as here), Dec = latitude. Made by tests/catalog/data/make_zenith_reference.py
+  // (astropy 5.2.1); rerun it with /usr/bin/python3 to renew the values.
+  constexpr double kAstropyZenithRaUtcDeg = 22.619580257743;  // LAST
+  constexpr double kZenithDecDeg = 38.522222222222;
+  const auto arcsec = [](double a_deg, double b_deg) {
+    return std::remainder(a_deg - b_deg, 360.0) * 3600.0;
+  };
+  EXPECT_NEAR(arcsec(epoch.last_rad / kDeg, kAstropyZenithRaUtcDeg), 0.0, 1e-3);
   const Eigen::Vector3d zenith_eq =
-      r_eq_from_ned(epoch.last_rad, kLatitudeRad) * Eigen::Vector3d(0.0, 0.0, -1.0);
-  EXPECT_NEAR(std::asin(zenith_eq.z()), kLatitudeRad, 1e-12);
+      make_seed_setup().r_eq_from_ned_of_date * Eigen::Vector3d(0.0, 0.0, -1.0);
+  EXPECT_NEAR(arcsec(std::atan2(zenith_eq.y(), zenith_eq.x()) / kDeg, kAstropyZenithRaUtcDeg), 0.0,
+              1e-3);
+  EXPECT_NEAR(arcsec(std::asin(zenith_eq.z()) / kDeg, kZenithDecDeg), 0.0, 1e-3);
 }
 
 TEST(SeedExample, CalibratesTheSeedStarsAndPrintsTheSeedTables) {

@@ -13,7 +13,7 @@ if(catalog_test_sources)
       ${CMAKE_BINARY_DIR}/tools/pattern_builder)
   endif()
   zenith_add_test_binary(catalog_tests SOURCES ${catalog_test_sources}
-    LIBS zenith_catalog zenith_catalog_builder zenith_pattern_builder)
+    LIBS zenith_catalog zenith_catalog_builder zenith_pattern_builder zenith_test_heap_counter)
   add_dependencies(catalog_tests zenith_catalog_default zenith_patterns_default)
   get_target_property(zenith_default_catalog zenith_catalog_default ZENITH_CATALOG_FILE)
   get_target_property(zenith_default_patterns zenith_patterns_default ZENITH_PATTERN_FILE)

@@ -1,7 +1,8 @@
 // Observed and apparent places against references that are not our code: eraAtco13 called
 // directly, and astropy's values stored in data/astropy_reference.csv (made by
-// data/make_astropy_reference.py); the seed's sidereal time and zenith; what the seed's J2000
-// shortcut costs; the inverse mappings; and bad input refused with clear errors.
+// data/make_astropy_reference.py); the seed's sidereal time and zenith (against astropy's and
+// ERFA's values made by data/make_zenith_reference.py); what the seed's J2000 shortcut costs;
+// the inverse mappings; and bad input refused with clear errors.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -210,8 +211,24 @@ TEST(SeedEpoch, SiderealTimeAndZenithNextToThePaper) {
               dms(zenith.dec_rad).c_str(), arcsec(zenith.dec_rad, paper_delta0));
   EXPECT_NEAR(arcsec(with_ut1.gast_rad(), paper_sg), 7.5, 0.5);
   EXPECT_NEAR(arcsec(with_ut1.gast_rad(), with_utc.gast_rad()), -0.3976 * 15.04107, 0.05);
-  EXPECT_NEAR(arcsec(zenith.ra_rad, with_ut1.gast_rad() + c.site.east_longitude_rad), 0.0, 1e-6);
   EXPECT_NEAR(arcsec(zenith.dec_rad, paper_delta0), 0.0, 0.5);
+
+  // Independent values, made by data/make_zenith_reference.py (astropy 5.2.1, pyerfa 2.0.0.1;
+  // rerun it with /usr/bin/python3 to renew them): astropy's apparent sidereal times (IAU
+  // 2006/2000A) and the zenith of date (RA = LAST, Dec = geodetic latitude), and the zenith's
+  // ICRS place from eraAtoc13 called from Python (no refraction, no polar motion). Both sides
+  // evaluate the same IAU models, so they agree to rounding (1 mas allowed).
+  constexpr double kAstropyGastUtcDeg = 261.225135814883;
+  constexpr double kAstropyGastUt1Deg = 261.223474612575;
+  constexpr double kAstropyZenithRaUt1Deg = 22.617919055435;  // LAST, dUT1 = -0.3976 s
+  constexpr double kZenithDecDeg = 38.522222222222;
+  constexpr double kErfaZenithIcrsRaUt1Deg = 22.435465635525;
+  constexpr double kErfaZenithIcrsDecUt1Deg = 38.456060178401;
+  constexpr double kMasPerDeg = 3.6e6;
+  EXPECT_NEAR(arcsec(with_utc.gast_rad(), kAstropyGastUtcDeg * kRadPerDeg), 0.0, 1e-3);
+  EXPECT_NEAR(arcsec(with_ut1.gast_rad(), kAstropyGastUt1Deg * kRadPerDeg), 0.0, 1e-3);
+  EXPECT_NEAR(arcsec(zenith.ra_rad, kAstropyZenithRaUt1Deg * kRadPerDeg), 0.0, 1e-3);
+  EXPECT_NEAR(arcsec(zenith.dec_rad, kZenithDecDeg * kRadPerDeg), 0.0, 1e-3);
 
   // METHOD.md: the zenith of date expressed in ICRS is (22.434, 38.456) deg (its dUT1 and
   // rounding unknown; ours is 22.4355, 5" east, about what dUT1 = -0.4 s moves it).
@@ -221,6 +238,11 @@ TEST(SeedEpoch, SiderealTimeAndZenithNextToThePaper) {
               zenith_icrs->dec_rad / kRadPerDeg);
   EXPECT_NEAR(zenith_icrs->ra_rad / kRadPerDeg, 22.434, 0.002);
   EXPECT_NEAR(zenith_icrs->dec_rad / kRadPerDeg, 38.456, 0.001);
+  EXPECT_NEAR(std::remainder(zenith_icrs->ra_rad / kRadPerDeg - kErfaZenithIcrsRaUt1Deg, 360.0) *
+                  std::cos(zenith_icrs->dec_rad) * kMasPerDeg,
+              0.0, 1.0);
+  EXPECT_NEAR((zenith_icrs->dec_rad / kRadPerDeg - kErfaZenithIcrsDecUt1Deg) * kMasPerDeg, 0.0,
+              1.0);
 }
 
 // The paper's reference places are J2000 catalog positions used as if they were of date: the

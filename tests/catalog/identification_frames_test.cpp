@@ -1,7 +1,7 @@
 // Monte Carlo acceptance of star identification: 500 zenith-like frames at random pointings
 // with up to 2 deg mounting error, random roll, +-2% focal length, 0.1 px centroid noise, 10%
 // missing and 3 spurious stars, from a uniform random star field and from the real catalog;
-// cloud frames that must be refused; tracking and its fallback; no Eigen allocation per solve.
+// cloud frames that must be refused; tracking and its fallback; no heap allocation per solve.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -15,6 +15,7 @@
 #include "catalog/catalog.h"
 #include "catalog/identification/star_identifier.h"
 #include "tests/catalog/identification_sky.h"
+#include "tests/support/heap_counter.h"
 
 namespace zenith::catalog {
 namespace {
@@ -201,17 +202,20 @@ TEST_F(IdentificationFrames, TrackingFollowsAndFallsBackToThePrior) {
   EXPECT_GE(fell_back, kFrames - 1);
 }
 
-TEST_F(IdentificationFrames, SolvesWithoutEigenAllocation) {
+// Identification and tracking allocate nothing, counted in every build type
+// (tests/support/heap_counter.h; Eigen's own check is compiled out by NDEBUG).
+TEST_F(IdentificationFrames, SolvesWithoutHeapAllocation) {
   std::mt19937_64 rng(41);
   const testing::SyntheticFrame frame = testing::make_frame(
       testing::uniform_star_field(42), testing::FrameSpec{}, camera, identifier->config(), rng);
   TrackingPrediction prediction;
   prediction.r_cam_from_cat = frame.r_cam_from_cat;
-  Eigen::internal::set_is_malloc_allowed(false);
+  ASSERT_TRUE(test_heap::counts_allocations());
+  const std::size_t before = test_heap::allocation_count();
   const bool identified = identify(frame).ok();
   const bool tracked =
       identifier->track(frame.candidates, frame.detections, camera, prediction, *out).ok();
-  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(test_heap::allocation_count() - before, 0u);
   EXPECT_TRUE(identified);
   EXPECT_TRUE(tracked);
 }

@@ -2,17 +2,24 @@
 // every pattern where the solver's key finds it, names stars of that catalog, builds the same
 // bytes twice; the reader refuses every truncation, random byte flips, and structural damage
 // hidden behind recomputed CRCs. Under ASan this also shows the reader stays inside the image.
-// The default database the build made is checked against the default catalog.
+// The default database the build made is checked against the default catalog. The key itself
+// against a hand-worked one (not the builder's calls): a known pattern, and scaled and noisy
+// copies of it in the bucket the solver probes.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <bit>
+#include <cmath>
+#include <cstdio>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <random>
 
 #include "calib/crc32c.h"
 #include "catalog/catalog_format.h"
+#include "catalog/lost_in_space/lost_in_space.h"
 #include "catalog/lost_in_space/pattern_database.h"
 #include "catalog/lost_in_space/pattern_format.h"
 #include "catalog_test_support.h"
@@ -114,6 +121,124 @@ TEST(SmallPatternDatabase, FilesEveryPatternUnderItsKey) {
       EXPECT_GE(g.largest_chord(), min_chord * (1.0 - 1e-6));
     }
   }
+}
+
+// A known 4-star pattern and its key worked out from the key's definition (FORMAT.md,
+// "Patterns and their key") in Python, not with this code: the stars are the points (x, y) rad
+// of the tangent plane at the z axis, d = (x, y, 1) / sqrt(x^2 + y^2 + 1):
+//   A (0, 0), B (0.020, 0), C (0.005, 0.012), D (0.016, 0.021).
+// Chords |d_a - d_b|: AB 0.019997000774766, AC 0.012999176214911, AD 0.026393860171478,
+//   BC 0.019206293738118, BD 0.021371182696936, CD 0.014207144090227.
+// Sorted, over the largest (AD): r_1..r_5 = AC/AD 0.492507580568, CD/AD 0.538274583480,
+//   BC/AD 0.727680362529, AB/AD 0.757638353952, BD/AD 0.809702808081.
+// B = 64 bins (the default database's): r B = 31.52, 34.45, 46.57, 48.49, 51.82, so the bins
+//   are 31, 34, 46, 48, 51, each ratio at least 0.18 bin from a bin edge;
+//   key = 31 | 34 << 8 | 46 << 16 | 48 << 24 | 51 << 32 = 0x33302e221f;
+//   hash = SplitMix64 finaliser of key + 0x9E3779B97F4A7C15 = 0xe34252bae6ddb2fd;
+//   bucket among 2^21 (the default database's count) = hash & 0x1fffff = 0x1db2fd = 1946365;
+//   fingerprint = hash >> 56 = 0xe3 = 227;
+//   quarters floor(4 r B) mod 4 of r_1..r_4 = 2, 1, 2, 1: sub-bins 2 | 1 << 2 | 2 << 4 | 1 << 6
+//   = 102.
+constexpr std::array<std::array<double, 2>, 4> kKnownPatternPlaneRad = {
+    {{0.0, 0.0}, {0.020, 0.0}, {0.005, 0.012}, {0.016, 0.021}}};
+constexpr std::uint32_t kKnownPatternBins = 64;
+constexpr std::array<std::uint32_t, pf::kRatios> kKnownPatternKeyBins = {31, 34, 46, 48, 51};
+
+// The pattern's stars with the tangent plane scaled by `scale` (a focal length error) and each
+// point moved by `offsets_rad`, turned by `rotation` (elsewhere on the sky, any roll).
+std::array<Eigen::Vector3d, 4> known_pattern(double scale,
+                                             const std::array<Eigen::Vector2d, 4>& offsets_rad,
+                                             const Eigen::Matrix3d& rotation) {
+  std::array<Eigen::Vector3d, 4> dirs;
+  for (int j = 0; j < 4; ++j) {
+    const Eigen::Vector2d p =
+        scale * Eigen::Vector2d(kKnownPatternPlaneRad[j][0], kKnownPatternPlaneRad[j][1]) +
+        offsets_rad[j];
+    dirs[j] = rotation * Eigen::Vector3d(p.x(), p.y(), 1.0).normalized();
+  }
+  return dirs;
+}
+
+TEST(PatternKey, AKnownPatternHasItsHandWorkedKey) {
+  std::array<Eigen::Vector2d, 4> no_offsets;
+  no_offsets.fill(Eigen::Vector2d::Zero());
+  const std::array<Eigen::Vector3d, 4> dirs =
+      known_pattern(1.0, no_offsets, Eigen::Matrix3d::Identity());
+  const std::array<double, pf::kEdges> c = pf::chords(dirs);
+  const std::array<double, pf::kEdges> expected_chords = {
+      0.019997000774766, 0.012999176214911, 0.026393860171478,
+      0.019206293738118, 0.021371182696936, 0.014207144090227};  // AB AC AD BC BD CD
+  for (int e = 0; e < pf::kEdges; ++e) EXPECT_NEAR(c[e], expected_chords[e], 1e-15) << e;
+  const pf::PatternGeometry g = pf::geometry_of(c);
+  const std::array<double, pf::kRatios> expected_ratios = {
+      0.492507580568, 0.538274583480, 0.727680362529, 0.757638353952, 0.809702808081};
+  std::array<std::uint32_t, pf::kRatios> bins{};
+  for (int r = 0; r < pf::kRatios; ++r) {
+    EXPECT_NEAR(g.ratios[r], expected_ratios[r], 1e-12) << r;
+    bins[r] = pf::ratio_bin(g.ratios[r], kKnownPatternBins);
+  }
+  EXPECT_EQ(bins, kKnownPatternKeyBins);
+  EXPECT_EQ(pf::pattern_key(bins), 0x33302e221full);
+  const std::uint64_t hash = pf::hash_key(pf::pattern_key(bins));
+  EXPECT_EQ(hash, 0xe34252bae6ddb2fdull);
+  EXPECT_EQ(pf::bucket_of(hash, 1u << 21), 1946365u);
+  EXPECT_EQ(pf::fingerprint_of(hash), 227u);
+  EXPECT_EQ(pf::sub_bins_of(g.ratios, kKnownPatternBins), 102u);
+}
+
+// Copies of the known pattern as a frame shows it: anywhere on the sky at any roll, the focal
+// length off by up to 1 % (the solver's focal tolerance) and each star moved by up to 0.5 px.
+// Scale alone keeps the key (the ratios are scale-invariant). With the displacement each chord
+// changes by at most 1 px, so each ratio by at most 1 px (1 + r) / (largest chord - 1 px),
+// inside the solver's tolerance of 1.5 px (1 + r) / largest chord (README, step 2): the bins it
+// probes, from bin(r - tolerance) to bin(r + tolerance) for every ratio, always hold the known
+// key, whose bucket is then scanned.
+TEST(PatternKey, ScaledAndNoisyCopiesLandInAProbedBucket) {
+  const IdentificationCamera camera;
+  const double rad_per_px = 1.0 / std::min(camera.focal_x_px, camera.focal_y_px);
+  const LostInSpaceConfig config;
+  std::mt19937_64 rng(18);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int same_key = 0, neighbouring_key = 0;
+  constexpr int kCopies = 500;
+  for (int copy = 0; copy < kCopies; ++copy) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    const Eigen::Matrix3d rotation =
+        Eigen::AngleAxisd(2.0 * std::numbers::pi * u(rng), axis.normalized()).toRotationMatrix();
+    const double scale = 1.0 + config.focal_tolerance * (2.0 * u(rng) - 1.0);
+    std::array<Eigen::Vector2d, 4> offsets;
+    offsets.fill(Eigen::Vector2d::Zero());
+    // The scaled copy, exactly at the known bins.
+    std::array<std::uint32_t, pf::kRatios> bins{};
+    const pf::PatternGeometry scaled =
+        pf::geometry_of(pf::chords(known_pattern(scale, offsets, rotation)));
+    for (int r = 0; r < pf::kRatios; ++r)
+      bins[r] = pf::ratio_bin(scaled.ratios[r], kKnownPatternBins);
+    EXPECT_EQ(bins, kKnownPatternKeyBins) << "scale " << scale;
+    // Each star moved by up to 0.5 px in a uniform direction.
+    for (Eigen::Vector2d& o : offsets) {
+      const double angle = 2.0 * std::numbers::pi * u(rng);
+      o = 0.5 * rad_per_px * std::sqrt(u(rng)) * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    }
+    const pf::PatternGeometry g =
+        pf::geometry_of(pf::chords(known_pattern(scale, offsets, rotation)));
+    const double chord_tolerance = config.pattern_tolerance_px * rad_per_px;
+    bool same = true;
+    for (int r = 0; r < pf::kRatios; ++r) {
+      const double tolerance = chord_tolerance * (1.0 + g.ratios[r]) / g.largest_chord();
+      const std::uint32_t lo = pf::ratio_bin(g.ratios[r] - tolerance, kKnownPatternBins);
+      const std::uint32_t hi = pf::ratio_bin(g.ratios[r] + tolerance, kKnownPatternBins);
+      EXPECT_LE(lo, kKnownPatternKeyBins[r]) << "copy " << copy << " ratio " << r;
+      EXPECT_GE(hi, kKnownPatternKeyBins[r]) << "copy " << copy << " ratio " << r;
+      same = same && pf::ratio_bin(g.ratios[r], kKnownPatternBins) == kKnownPatternKeyBins[r];
+    }
+    ++(same ? same_key : neighbouring_key);
+  }
+  std::printf("known pattern, %d noisy copies: %d under its key, %d under a neighbouring key\n",
+              kCopies, same_key, neighbouring_key);
+  // Both happen, so the probing of neighbouring bins is what finds some of them.
+  EXPECT_GT(same_key, 0);
+  EXPECT_GT(neighbouring_key, 0);
 }
 
 TEST(SmallPatternDatabase, BuildIsDeterministic) {

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -19,6 +20,7 @@
 #include "catalog/lost_in_space/lost_in_space.h"
 #include "tests/catalog/catalog_test_support.h"
 #include "tests/catalog/identification_sky.h"
+#include "tests/support/heap_counter.h"
 
 namespace zenith::catalog {
 namespace {
@@ -203,6 +205,21 @@ TEST_F(LostInSpace, IdentifiesTheGalacticPoles) {
   EXPECT_GE(n.identified + s.identified, (2 * frames * 95 + 99) / 100);
 }
 
+// The fewest identified frames of `frames` that a solver identifying the fraction `rate` of
+// such frames reaches with probability >= 99.9 %: the largest k with
+// P(Binomial(frames, rate) < k) <= 1e-3. Fewer is a regression, not bad luck.
+int binomial_floor(int frames, double rate) {
+  double below = 0.0;  // P(X < k)
+  for (int k = 0; k < frames; ++k) {
+    const double p_k =
+        std::exp(std::lgamma(frames + 1.0) - std::lgamma(k + 1.0) - std::lgamma(frames - k + 1.0) +
+                 k * std::log(rate) + (frames - k) * std::log1p(-rate));
+    if (below + p_k > 1e-3) return k;
+    below += p_k;
+  }
+  return frames;
+}
+
 TEST_F(LostInSpace, IdentifiesWithFewerDetectedStars) {
   // Stars detected to V 10 and V 9.5 only: the patterns' faintest stars are missing.
   const Eigen::Vector3d north = test::unit_from_ra_dec(192.85948 * kDeg, 27.12825 * kDeg);
@@ -210,10 +227,21 @@ TEST_F(LostInSpace, IdentifiesWithFewerDetectedStars) {
   const LisStats random10 = run(frames, 97, nullptr, 0.0, "random pointings, V <= 10", 10.0);
   const LisStats pole10 = run(frames, 98, &north, 3.0 * kDeg, "north galactic pole, V <= 10", 10.0);
   const LisStats random95 = run(frames, 99, nullptr, 0.0, "random pointings, V <= 9.5", 9.5);
-  EXPECT_EQ(random10.false_identifications + pole10.false_identifications +
-                random95.false_identifications,
-            0);
+  EXPECT_EQ(random10.false_identifications, 0);
+  EXPECT_EQ(pole10.false_identifications, 0);
+  EXPECT_EQ(random95.false_identifications, 0);
   EXPECT_GE(random10.identified, (frames * 95 + 99) / 100);
+  // The rates measured on 500 frames each (catalog/lost_in_space/README.md): north pole to
+  // V 10 490/500, random pointings to V 9.5 485/500. The floors (binomial_floor) are 45 and 44
+  // of the default 50 frames: a solver down to 80 % fails them with probability 0.95 and 0.90
+  // (to 90 %: 0.38 and 0.23). With ZENITH_LIS_FRAMES=1000 (500 frames each) they are 479 and
+  // 472, which a drop to 90 % fails with probability > 0.999.
+  const int pole10_floor = binomial_floor(frames, 490.0 / 500.0);
+  const int random95_floor = binomial_floor(frames, 485.0 / 500.0);
+  std::printf("floors: north pole to V 10 %d of %d, random to V 9.5 %d of %d\n", pole10_floor,
+              frames, random95_floor, frames);
+  EXPECT_GE(pole10.identified, pole10_floor);
+  EXPECT_GE(random95.identified, random95_floor);
 }
 
 TEST_F(LostInSpace, RefusesSkiesThatAreNotTheCatalog) {
@@ -297,13 +325,16 @@ TEST_F(LostInSpace, ReportsBadInputMismatchFewStarsAndDeadline) {
             LostInSpaceError::kDeadline);
 }
 
-TEST_F(LostInSpace, SolvesWithoutEigenAllocation) {
+// A solve allocates nothing, counted in every build type (tests/support/heap_counter.h;
+// Eigen's own check is compiled out by NDEBUG).
+TEST_F(LostInSpace, SolvesWithoutHeapAllocation) {
   std::mt19937_64 rng(96);
   const testing::SyntheticFrame frame = testing::make_frame(
       testing::catalog_star_field(catalog), lost_in_space_spec(), camera, IdentifierConfig{}, rng);
-  Eigen::internal::set_is_malloc_allowed(false);
+  ASSERT_TRUE(test_heap::counts_allocations());
+  const std::size_t before = test_heap::allocation_count();
   const bool identified = solver->solve(frame.detections, camera, SolveDeadline{}, *out).ok();
-  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(test_heap::allocation_count() - before, 0u);
   EXPECT_TRUE(identified);
 }
 

@@ -1,6 +1,7 @@
 file(GLOB firmware_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(firmware_test_sources)
-  zenith_add_test_binary(firmware_tests SOURCES ${firmware_test_sources} LIBS zenith_firmware)
+  zenith_add_test_binary(firmware_tests SOURCES ${firmware_test_sources}
+    LIBS zenith_firmware zenith_test_heap_counter)
 endif()
 if(TARGET firmware_tests)
   target_link_libraries(firmware_tests PRIVATE zenith_hal_frame_file)
@@ -26,12 +27,11 @@ if(TARGET firmware_tests AND TARGET zenithd)
     ZENITHD_EMULATOR="${zenithd_emulator}")
   add_dependencies(firmware_tests zenithd)
 endif()
-# The heap check replaces the global allocation functions: its own binary.
+# The heap check: the daemon's whole main loop in process, its own binary.
 if(TARGET zenithd AND TARGET zenith_catalog_default)
   zenith_add_test_binary(daemon_heap_tests SOURCES daemon_heap_check.cpp LIBS zenith_firmware
-    zenith_hal_serial_termios zenith_hal_flash_file zenith_hal_clock_monotonic)
-  target_link_options(daemon_heap_tests PRIVATE
-    -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc)
+    zenith_hal_serial_termios zenith_hal_flash_file zenith_hal_clock_monotonic
+    zenith_test_heap_counter)
   target_compile_definitions(daemon_heap_tests PRIVATE ZENITH_CATALOG_FILE="${zenith_catalog_file}")
   add_dependencies(daemon_heap_tests zenith_catalog_default)
 endif()

@@ -1,14 +1,11 @@
 // Zero heap allocations per frame: the daemon's main loop on the simulated sky, with every
-// malloc/calloc/realloc of the statically linked code (linker --wrap) and every operator new of
-// the program counted. After start-up, N frames and then N more frames (with a calibration
-// solved and stored, and commands answered) must not allocate at all. Its own test binary: the
-// counting replaces the global allocation functions.
+// C allocation call of the statically linked code and every operator new of the program counted
+// (tests/support/heap_counter.h). After start-up, N frames and then N more frames (with a
+// calibration solved and stored, and commands answered) must not allocate at all.
 #include <Eigen/Core>
-#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
-#include <new>
 #include <string>
 #include <vector>
 
@@ -22,51 +19,7 @@
 #include "hal/flash/file/file_flash.h"
 #include "hal/serial/termios/termios_serial_port.h"
 #include "tests/firmware/daemon_test_support.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-// Where the probe allocations go, so that the optimiser cannot elide them.
-void* volatile g_probe = nullptr;
-}  // namespace
-
-extern "C" {
-void* __real_malloc(std::size_t bytes);
-void* __real_calloc(std::size_t count, std::size_t bytes);
-void* __real_realloc(void* pointer, std::size_t bytes);
-void* __wrap_malloc(std::size_t bytes) {
-  ++g_allocations;
-  return __real_malloc(bytes);
-}
-void* __wrap_calloc(std::size_t count, std::size_t bytes) {
-  ++g_allocations;
-  return __real_calloc(count, bytes);
-}
-void* __wrap_realloc(void* pointer, std::size_t bytes) {
-  ++g_allocations;
-  return __real_realloc(pointer, bytes);
-}
-}
-
-void* operator new(std::size_t bytes) {
-  ++g_allocations;
-  if (void* p = __real_malloc(bytes == 0 ? 1 : bytes)) return p;
-  std::abort();
-}
-void* operator new[](std::size_t bytes) { return operator new(bytes); }
-void* operator new(std::size_t bytes, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return __real_malloc(bytes == 0 ? 1 : bytes);
-}
-void* operator new[](std::size_t bytes, const std::nothrow_t& tag) noexcept {
-  return operator new(bytes, tag);
-}
-// The replaced operator new allocates with malloc, so free is its match; GCC cannot see that
-// once the two are inlined into one caller.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* pointer) noexcept { std::free(pointer); }
-void operator delete[](void* pointer) noexcept { std::free(pointer); }
-void operator delete(void* pointer, std::size_t) noexcept { std::free(pointer); }
-void operator delete[](void* pointer, std::size_t) noexcept { std::free(pointer); }
+#include "tests/support/heap_counter.h"
 
 namespace zenith::firmware::daemon::test {
 namespace {
@@ -116,13 +69,13 @@ TEST(DaemonHeap, NoAllocationAfterStartUp) {
   };
 
   constexpr int kFrames = 3;
-  const long at_start = g_allocations.load();
+  const std::size_t at_start = test_heap::allocation_count();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int i = 0; i < kFrames; ++i) {
     ASSERT_EQ(daemon->step(), StepOutcome::kContinue);
     drain();
   }
-  const long after_n = g_allocations.load();
+  const std::size_t after_n = test_heap::allocation_count();
   ASSERT_EQ(::write(input[1], commands.data(), commands.size()),
             static_cast<ssize_t>(commands.size()));
   for (int i = 0; i < kFrames; ++i) {
@@ -132,20 +85,15 @@ TEST(DaemonHeap, NoAllocationAfterStartUp) {
     }
     drain();
   }
-  const long after_2n = g_allocations.load();
+  const std::size_t after_2n = test_heap::allocation_count();
   Eigen::internal::set_is_malloc_allowed(true);
 
   EXPECT_EQ(daemon->counters().calibrations_stored, 1u) << "the calibration ran in the window";
   EXPECT_EQ(daemon->counters().attitudes, 2u * kFrames);
-  std::printf("allocations: start-up -> %d frames: %ld, %d -> %d frames: %ld\n", kFrames,
+  std::printf("allocations: start-up -> %d frames: %zu, %d -> %d frames: %zu\n", kFrames,
               after_n - at_start, kFrames, 2 * kFrames, after_2n - after_n);
   // The counter sees the allocations of this binary and of the libraries linked into it.
-  const long before_probe = g_allocations.load();
-  g_probe = new char[64];
-  delete[] static_cast<char*>(g_probe);
-  g_probe = std::malloc(64);
-  std::free(g_probe);
-  EXPECT_EQ(g_allocations.load() - before_probe, 2);
+  EXPECT_TRUE(test_heap::counts_allocations());
   EXPECT_EQ(after_n, at_start);
   EXPECT_EQ(after_2n, after_n);
   daemon->stop();

@@ -1,14 +1,13 @@
 // The daemon's lost-in-space fallback: on the simulated sky, with no usable attitude prior (a
 // tilted base and no INS, or an INS that is wrong by 180 deg of heading and 10 deg of pitch),
 // tracking and the prior search fail and the pattern database still gives the right attitude,
-// with no Eigen allocation; without the database the same frames give no attitude and a level
+// with no heap allocation; without the database the same frames give no attitude and a level
 // base works as before; zenithd says at start-up whether lost in space is on.
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <Eigen/Core>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -21,6 +20,7 @@
 #include "hal/clock/monotonic/monotonic_clock.h"
 #include "hal/serial/termios/termios_serial_port.h"
 #include "tests/firmware/daemon_test_support.h"
+#include "tests/support/heap_counter.h"
 
 namespace zenith::firmware::daemon::test {
 namespace {
@@ -105,15 +105,19 @@ class LostInSpaceDaemon : public ::testing::Test {
     EXPECT_EQ(::write(input_[1], input.data(), input.size()), static_cast<ssize_t>(input.size()));
     std::string out;
     char buffer[4096];
-    // The steady state allocates nothing: Eigen's heap is forbidden while frames run (the
-    // whole program's heap is counted by tests/firmware/daemon_heap_check.cpp).
-    Eigen::internal::set_is_malloc_allowed(false);
+    // The steady state allocates nothing: the frames' steps are counted, in every build type
+    // (tests/support/heap_counter.h; the collecting of the output here allocates, outside).
+    EXPECT_TRUE(test_heap::counts_allocations());
+    std::size_t step_allocations = 0;
     for (int frame = 0; frame < 4; ++frame) {
-      if (daemon_->step() != StepOutcome::kContinue) break;
+      const std::size_t before = test_heap::allocation_count();
+      const StepOutcome outcome = daemon_->step();
+      step_allocations += test_heap::allocation_count() - before;
+      if (outcome != StepOutcome::kContinue) break;
       ssize_t n = 0;
       while ((n = ::read(output_[0], buffer, sizeof buffer)) > 0) out.append(buffer, n);
     }
-    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(step_allocations, 0u) << "heap allocations in the daemon's frames";
     return lines_with(out, "$PZEN,ATT");
   }
 

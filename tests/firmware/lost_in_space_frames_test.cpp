@@ -54,6 +54,27 @@ class LostInSpaceFrames : public ::testing::Test {
 // The harness's truth is what a solver must find: identified around the true boresight with
 // the prior identifier on ICRS catalog places, every match is the rendered star and the fitted
 // attitude is the truth attitude to within the centroid and uncalibrated-optics error.
+//
+// Identified: at least 19 of the 20 frames (all are, on every platform so far; one is allowed
+// for a frame whose stars happen to be too few or too bunched for the prior search).
+//
+// Roll about the boresight. The identifier fits a rotation and one focal scale to the matched
+// detections (x_i, y_i), centred px, r_i^2 = x_i^2 + y_i^2, with no distortion or principal
+// point; the truth is "x_cam toward the direction imaged 100 px to the right". Two parts:
+// - Centroid noise, sigma_c px per axis (measured below: the pooled scatter of the matched
+//   detections about their rendered stars, after each frame's common shift; asserted under
+//   kCentroidSigmaPx). The least-squares roll of N stars has sigma = sigma_c / sqrt(sum r_i^2):
+//   with N = 20 stars at the field's rms radius, 277 px (768 x 576 px), and sigma_c = 0.1 px,
+//   0.1 / (277 sqrt(20)) rad = 17". The bound takes k = 4 sigma of each frame's own sum:
+//   4 sigma is exceeded with probability 6e-5 per frame, 1.3e-3 over the 20 frames.
+// - The focal lengths' axis difference (truth fx/fy differs from the nominal ratio by up to
+//   1e-3): the image is stretched by (1 + a) along x and (1 - a) along y about the fitted
+//   scale, a = (sx - sy) / (sx + sy) with sx, sy the true / nominal focal lengths; a stretch
+//   moves each star tangentially and the fit turns by 2 a sum(x_i y_i) / sum r_i^2, up to
+//   |a| = 5e-4 rad = 103" for stars bunched along a diagonal. It is taken whole, from the
+//   frame's truth camera. (The principal point, up to 3 px, shifts the frame: no roll; the
+//   radial distortion, 0.5 px at the corner about a centre 3 px off, turns stars by < 0.01 px.)
+// Bound per frame: 2 |a sum(x_i y_i)| / sum r_i^2 + 4 kCentroidSigmaPx / sqrt(sum r_i^2).
 TEST_F(LostInSpaceFrames, TruthAgreesWithThePriorIdentifier) {
   const catalog::IdentificationCamera camera = nominal_camera();
   auto identifier = std::make_unique<catalog::StarIdentifier>();
@@ -64,6 +85,12 @@ TEST_F(LostInSpaceFrames, TruthAgreesWithThePriorIdentifier) {
   std::vector<std::size_t> centroid_index;
   auto frame = std::make_unique<Frame>();
   constexpr int kFrames = 20;
+  constexpr int kMinIdentified = 19;
+  constexpr double kCentroidSigmaPx = 0.1;
+  constexpr double kRollSigmas = 4.0;
+  int identified_frames = 0;
+  double centroid_square_sum = 0.0;  // of the detections about their rendered stars
+  std::size_t centroid_dof = 0;
   for (int f = 0; f < kFrames; ++f) {
     const char* error = "";
     ASSERT_TRUE(generator_->make(7, f, Pointing::kUniform, *frame, &error)) << error;
@@ -92,26 +119,55 @@ TEST_F(LostInSpaceFrames, TruthAgreesWithThePriorIdentifier) {
                   std::string(catalog::to_string(identified.error())).c_str());
       continue;
     }
+    ++identified_frames;
     std::size_t wrong = 0;
+    double sum_r2 = 0.0, sum_xy = 0.0;
+    std::vector<Eigen::Vector2d> centroid_errors;
     for (const catalog::StarMatch& m : out->matches) {
-      if (!match_is_correct(t, detections[m.detection], m.catalog_id)) ++wrong;
+      const catalog::Detection& d = detections[m.detection];
+      if (!match_is_correct(t, d, m.catalog_id)) ++wrong;
+      sum_r2 += d.x_px * d.x_px + d.y_px * d.y_px;
+      sum_xy += d.x_px * d.y_px;
+      for (const SkyStarImage& s : t.stars) {
+        if (s.catalog_id == m.catalog_id) {
+          centroid_errors.push_back(Eigen::Vector2d(d.x_px, d.y_px) - s.centred_px);
+        }
+      }
     }
+    Eigen::Vector2d shift = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& e : centroid_errors) shift += e;
+    shift /= static_cast<double>(std::max<std::size_t>(centroid_errors.size(), 1));
+    for (const Eigen::Vector2d& e : centroid_errors)
+      centroid_square_sum += (e - shift).squaredNorm();
+    if (centroid_errors.size() > 1) centroid_dof += 2 * (centroid_errors.size() - 1);
+
+    const TruthCamera& truth_camera = t.spec.camera;
+    const double sx = truth_camera.focal_length_x_px / camera.focal_x_px;
+    const double sy = truth_camera.focal_length_y_px / camera.focal_y_px;
+    const double stretch = (sx - sy) / (sx + sy);
+    const double roll_bound_arcsec = (2.0 * std::abs(stretch * sum_xy) / sum_r2 +
+                                      kRollSigmas * kCentroidSigmaPx / std::sqrt(sum_r2)) /
+                                     kArcsec;
     const double error_arcsec =
         rotation_angle_rad(out->r_cam_from_cat, t.r_cam_from_icrs) / kArcsec;
     const double boresight_arcsec =
         boresight_error_rad(out->r_cam_from_cat, t.r_cam_from_icrs) / kArcsec;
+    const double roll_arcsec = roll_error_rad(out->r_cam_from_cat, t.r_cam_from_icrs) / kArcsec;
     std::printf(
-        ": %zu matches, %zu wrong, attitude error %.1f\" (boresight %.1f\"), focal %.4f "
-        "(truth %.4f)\n",
-        out->matches.size(), wrong, error_arcsec, boresight_arcsec, out->focal_scale,
-        t.focal_scale);
+        ": %zu matches, %zu wrong, attitude error %.1f\" (boresight %.1f\", roll %.1f\" of "
+        "bound %.1f\"), focal %.4f (truth %.4f)\n",
+        out->matches.size(), wrong, error_arcsec, boresight_arcsec, roll_arcsec, roll_bound_arcsec,
+        out->focal_scale, t.focal_scale);
     EXPECT_EQ(wrong, 0u) << "frame " << f;
     EXPECT_LT(boresight_arcsec, 5.0) << "frame " << f;
-    // The whole rotation (printed) is not checked: its roll about the boresight comes from the
-    // identifier's own fit, which has no distortion or principal point (the truth has up to
-    // 0.5 px and 3 px of them) and reached 69" on a 21-star frame. The harness check is that
-    // every match is right and the boresight agrees.
+    EXPECT_LT(roll_arcsec, roll_bound_arcsec) << "frame " << f;
   }
+  EXPECT_GE(identified_frames, kMinIdentified);
+  ASSERT_GT(centroid_dof, 0u);
+  const double centroid_sigma_px = std::sqrt(centroid_square_sum / centroid_dof);
+  std::printf("identified %d of %d frames; centroid scatter %.3f px per axis\n", identified_frames,
+              kFrames, centroid_sigma_px);
+  EXPECT_LT(centroid_sigma_px, kCentroidSigmaPx) << "the roll bound's centroid noise";
 }
 
 class LostInSpaceSolverFrames : public LostInSpaceFrames {

@@ -3,8 +3,8 @@
 file(GLOB hal_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 get_property(hal_backends GLOBAL PROPERTY ZENITH_HAL_BACKENDS)
 if(hal_test_sources)
-  zenith_add_test_binary(hal_tests SOURCES ${hal_test_sources} heap_counter.cpp
-    LIBS zenith_hal ${hal_backends})
+  zenith_add_test_binary(hal_tests SOURCES ${hal_test_sources}
+    LIBS zenith_hal ${hal_backends} zenith_test_heap_counter)
   # The backends are built without RTTI: UBSan's vptr check (asan preset) cannot see their
   # typeinfo from the tests, so it is left out here.
   target_compile_options(hal_tests PRIVATE -fno-sanitize=vptr)

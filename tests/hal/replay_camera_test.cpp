@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "hal/camera_spec.h"
-#include "tests/hal/heap_counter.h"
 #include "tests/hal/temp_dir.h"
+#include "tests/support/heap_counter.h"
 
 namespace zenith::hal {
 namespace {
@@ -123,7 +123,7 @@ TEST(ReplayCamera, StreamedPgmReplayAllocatesNothingPerFrame) {
   ASSERT_EQ(camera.start(), HalError::kNone);
   EXPECT_FALSE(camera.preloaded());
   FrameView frame;
-  const std::size_t before = heap_allocation_count();
+  const std::size_t before = test_heap::allocation_count();
   int frames = 0;
   while (camera.next_frame(frame, 0) == HalError::kNone) {
     EXPECT_EQ(first_sample(frame), frames);
@@ -131,7 +131,7 @@ TEST(ReplayCamera, StreamedPgmReplayAllocatesNothingPerFrame) {
     camera.release_frame();
   }
   EXPECT_EQ(frames, 20);
-  EXPECT_EQ(heap_allocation_count(), before);
+  EXPECT_EQ(test_heap::allocation_count(), before);
 }
 
 TEST(ReplayCamera, PreloadedFramesNeedNoFilesAfterStart) {
@@ -148,7 +148,7 @@ TEST(ReplayCamera, PreloadedFramesNeedNoFilesAfterStart) {
   for (const std::string& path : {a, bad, c}) std::remove(path.c_str());
 
   FrameView frame;
-  const std::size_t before = heap_allocation_count();
+  const std::size_t before = test_heap::allocation_count();
   ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
   EXPECT_EQ(first_sample(frame), 3);
   EXPECT_EQ(frame.utc_mid_unix_ns, kT0Ns);
@@ -159,7 +159,7 @@ TEST(ReplayCamera, PreloadedFramesNeedNoFilesAfterStart) {
   EXPECT_EQ(frame.sequence, 2u);
   EXPECT_EQ(frame.utc_mid_unix_ns, kT0Ns + kSpacingNs);
   EXPECT_EQ(camera.next_frame(frame, 0), HalError::kEndOfStream);
-  EXPECT_EQ(heap_allocation_count(), before);
+  EXPECT_EQ(test_heap::allocation_count(), before);
 }
 
 TEST(CameraSpec, ParsesEveryKind) {

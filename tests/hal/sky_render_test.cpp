@@ -7,7 +7,7 @@
 
 #include "hal/camera/sim/sim_camera.h"
 #include "hal/camera/sim/sky_render.h"
-#include "tests/hal/heap_counter.h"
+#include "tests/support/heap_counter.h"
 
 namespace zenith::hal::sim {
 namespace {
@@ -359,12 +359,12 @@ TEST(SimCamera, FramesAllocateNothingAfterStart) {
   SimCamera camera(config, provider);
   ASSERT_EQ(camera.start(), HalError::kNone);
   FrameView frame;
-  const std::size_t before = heap_allocation_count();
+  const std::size_t before = test_heap::allocation_count();
   for (int k = 0; k < 3; ++k) {
     ASSERT_EQ(camera.next_frame(frame, 0), HalError::kNone);
     camera.release_frame();
   }
-  EXPECT_EQ(heap_allocation_count(), before);
+  EXPECT_EQ(test_heap::allocation_count(), before);
 }
 
 TEST(SimCamera, StartRejectsAZeroSizedFrame) {

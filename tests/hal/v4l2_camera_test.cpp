@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/hal/heap_counter.h"
+#include "tests/support/heap_counter.h"
 
 namespace zenith::hal {
 namespace {
@@ -340,12 +340,12 @@ TEST_F(V4l2CameraTest, SteadyStateAllocatesNothing) {
   ASSERT_EQ(camera.start(), HalError::kNone);
   for (std::uint32_t i = 0; i < 200; ++i) device_.script.push_back(frame_event(i));
   FrameView frame;
-  const std::size_t before = heap_allocation_count();
+  const std::size_t before = test_heap::allocation_count();
   for (std::uint32_t i = 0; i < 200; ++i) {
     ASSERT_EQ(camera.next_frame(frame, 100), HalError::kNone);
     camera.release_frame();
   }
-  EXPECT_EQ(heap_allocation_count(), before);
+  EXPECT_EQ(test_heap::allocation_count(), before);
 }
 
 TEST_F(V4l2CameraTest, DeviceLost) {
