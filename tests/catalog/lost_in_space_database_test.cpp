@@ -236,9 +236,10 @@ TEST(PatternKey, ScaledAndNoisyCopiesLandInAProbedBucket) {
   }
   std::printf("known pattern, %d noisy copies: %d under its key, %d under a neighbouring key\n",
               kCopies, same_key, neighbouring_key);
-  // Both happen, so the probing of neighbouring bins is what finds some of them.
-  EXPECT_GT(same_key, 0);
-  EXPECT_GT(neighbouring_key, 0);
+  // Every ratio of this pattern is at least 0.18 bin from a bin edge and 0.5 px moves it by
+  // at most 0.23 bin (the bound above): random displacements, which rarely line up, keep all
+  // copies under the key here; the probed range is what must hold the key in any case.
+  EXPECT_GT(same_key, kCopies / 2);
 }
 
 TEST(SmallPatternDatabase, BuildIsDeterministic) {
