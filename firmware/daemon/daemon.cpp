@@ -7,7 +7,6 @@
 #include <numbers>
 
 #include "calib/frames.h"
-#include "firmware/sim/sky_scene_provider.h"
 
 namespace zenith::firmware::daemon {
 namespace {
@@ -499,17 +498,22 @@ void Daemon::process_frame(const hal::FrameView& frame) {
 
   FrameContext context;
   catalog::ObservingConditions& c = context.conditions;
-  c.utc = utc_from_unix_ns(utc_ns);
+  c.utc = catalog::utc_from_unix_ns(utc_ns);
+  c.tai_minus_utc_s = settings_.tai_minus_utc_s;
+  c.dut1_s = settings_.dut1_s;
   c.site.latitude_rad = settings_.site.latitude_deg * kDeg;
   c.site.east_longitude_rad = settings_.site.longitude_deg * kDeg;
   c.site.height_m = settings_.site.height_m;
-  c.earth.dut1_s = settings_.dut1_s;
   c.weather.pressure_hpa = settings_.weather.pressure_hpa;
   c.weather.temperature_c = settings_.weather.temperature_c;
   c.weather.relative_humidity = settings_.weather.relative_humidity;
-  // ERFA 2.0.0 distrusts its leap-second table after 2026; a device in service later keeps
-  // working with ERFA's best guess (no further leap seconds) rather than stopping.
-  c.accept_dubious_year = true;
+  const auto time = catalog::time_scales(c);
+  out.time_flag = time_flag(time);
+  log_time_change(time);
+  if (!time.ok()) {
+    if (output_due(utc_ns)) report(out);
+    return;
+  }
   context.r_base_from_ned = prior_r_base_from_ned();
   deadline_.at_monotonic_ns = 0;
   context.lost_in_space_deadline = {&Deadline::expired, &deadline_};
@@ -554,6 +558,73 @@ void Daemon::process_frame(const hal::FrameView& frame) {
   }
   if (output_due(utc_ns)) report(out);
   if (session_.active()) feed_calibration(utc_ns, out.utc_seconds_of_day);
+}
+
+protocol::TimeFlag Daemon::time_flag(
+    const Result<catalog::TimeScales, catalog::AstrometryError>& time) {
+  if (!time.ok()) {
+    return time.error() == catalog::AstrometryError::kTimeScalesNeeded
+               ? protocol::TimeFlag::kTimeScalesNeeded
+               : protocol::TimeFlag::kKnown;
+  }
+  switch (time->warning) {
+    case catalog::TimeWarning::kNone:
+      return protocol::TimeFlag::kKnown;
+    case catalog::TimeWarning::kTaiMinusUtcPastTable:
+      return protocol::TimeFlag::kTaiMinusUtcPastTable;
+    case catalog::TimeWarning::kOperatorTimeScales:
+      return protocol::TimeFlag::kOperatorTimeScales;
+  }
+  return protocol::TimeFlag::kKnown;
+}
+
+void Daemon::log_time_change(const Result<catalog::TimeScales, catalog::AstrometryError>& time) {
+  // One line when what the time scales rest on changes, not every frame.
+  const int state = time.ok() ? static_cast<int>(time->warning)
+                              : kTimeRefusedState + static_cast<int>(time.error());
+  if (state == logged_time_state_) return;
+  const bool first = logged_time_state_ == kTimeStateUnknown;
+  logged_time_state_ = state;
+  const catalog::CalendarDay& last = catalog::kLastDayOfDefaultTimeScales;
+  if (!time.ok()) {
+    const std::string_view why = catalog::to_string(time.error());
+    if (time.error() == catalog::AstrometryError::kTimeScalesNeeded) {
+      log_event(
+          "time: frames dated after %04d-%02d-%02d are refused without TAI - UTC and "
+          "UT1 - UTC: send $PZEN,SET,TIME,<tai_utc_s>,<dut1_s> (TAI - UTC from IERS "
+          "Bulletin C, UT1 - UTC from Bulletin A); ATT status 2, time flag 3",
+          last.year, last.month, last.day);
+    } else {
+      log_event("time: the frame's time was refused: %.*s", static_cast<int>(why.size()),
+                why.data());
+    }
+    return;
+  }
+  const catalog::TimeScales& t = *time;
+  switch (t.warning) {
+    case catalog::TimeWarning::kNone:
+      if (!first) {
+        log_event("time: TAI - UTC %.0f s, UT1 - UTC %.4f s (no time warning)", t.tai_minus_utc_s,
+                  t.dut1_s);
+      }
+      return;
+    case catalog::TimeWarning::kTaiMinusUtcPastTable:
+      log_event(
+          "time: warning: frame dated %04d-%02d-%02d is past ERFA's leap-second table; "
+          "TAI - UTC taken as its last value, %.0f s, which misses any leap second "
+          "announced since: send $PZEN,SET,TIME,<tai_utc_s>,<dut1_s> from IERS Bulletins C "
+          "and A; ATT time flag 1",
+          t.utc_day.year, t.utc_day.month, t.utc_day.day, t.tai_minus_utc_s);
+      return;
+    case catalog::TimeWarning::kOperatorTimeScales:
+      log_event(
+          "time: warning: frame dated %04d-%02d-%02d is after %04d-%02d-%02d; TAI - UTC "
+          "%.0f s and UT1 - UTC %.4f s are SET,TIME's values alone: keep them current "
+          "from IERS Bulletins C and A; ATT time flag 2",
+          t.utc_day.year, t.utc_day.month, t.utc_day.day, last.year, last.month, last.day,
+          t.tai_minus_utc_s, t.dut1_s);
+      return;
+  }
 }
 
 void Daemon::feed_calibration(std::int64_t utc_unix_ns, double utc_seconds_of_day) {

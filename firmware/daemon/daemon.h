@@ -15,6 +15,7 @@
 
 #include "calib/calibration.h"
 #include "calib/calibration_params.h"
+#include "catalog/astrometry.h"
 #include "catalog/catalog.h"
 #include "firmware/daemon/calibration_session.h"
 #include "firmware/pipeline/frame_pipeline.h"
@@ -130,6 +131,9 @@ class Daemon {
   std::optional<Eigen::Matrix3d> ins_at(double utc_seconds_of_day) const;
   Eigen::Matrix3d prior_r_base_from_ned() const;
 
+  static protocol::TimeFlag time_flag(
+      const Result<catalog::TimeScales, catalog::AstrometryError>& time);
+  void log_time_change(const Result<catalog::TimeScales, catalog::AstrometryError>& time);
   void camera_failed(hal::HalError error);
   void process_frame(const hal::FrameView& frame);
   void feed_calibration(std::int64_t utc_unix_ns, double utc_seconds_of_day);
@@ -172,6 +176,12 @@ class Daemon {
   std::uint32_t consecutive_failed_restarts_ = 0;
   bool serial_open_ = true;
   bool serial_lost_ = false;
+
+  // What the last frame's time scales rested on (a TimeWarning, or kTimeRefusedState plus the
+  // AstrometryError), to log changes only.
+  static constexpr int kTimeStateUnknown = -1;
+  static constexpr int kTimeRefusedState = 100;
+  int logged_time_state_ = kTimeStateUnknown;
 
   std::optional<std::int64_t> utc_minus_monotonic_ns_;  // from GNSS ZDA / RMC
   std::optional<std::int64_t> last_output_utc_ns_;

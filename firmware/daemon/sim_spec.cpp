@@ -101,6 +101,12 @@ SimSpecError parse_item(std::string_view key, std::string_view value, Values& v,
     ok = parse_count(value, UINT64_MAX, v.seed);
   } else if (key == "hot") {
     ok = parse_count(value, hal::sim::kMaxHotPixels, v.hot);
+  } else if (key == "tai_utc" || key == "dut1") {
+    // The simulated sky's time scales (ranges checked again by the astrometry).
+    const bool tai = key == "tai_utc";
+    double seconds = 0.0;
+    ok = tai ? parse_double(value, 0.0, 100.0, seconds) : parse_double(value, -1.0, 1.0, seconds);
+    if (ok) (tai ? spec.sky.conditions.tai_minus_utc_s : spec.sky.conditions.dut1_s) = seconds;
   } else {
     return SimSpecError::kUnknownKey;
   }
@@ -117,6 +123,9 @@ const char* to_string(SimSpecError error) {
       return "bad sim option value";
     case SimSpecError::kMissingUtc:
       return "sim needs utc=YYYY-MM-DDTHH:MM:SS[.fff]Z";
+    case SimSpecError::kTimeScalesNeeded:
+      return "sim needs tai_utc= and dut1= (the sky's TAI - UTC and UT1 - UTC) for this utc: "
+             "it is after the last day of the default time scales (PROTOCOL.md, SET,TIME)";
   }
   return "unknown error";
 }
@@ -138,11 +147,15 @@ Status<SimSpecError> parse_sim_spec(std::string_view options, SimSpec& spec,
   }
   bad_item = {};
   if (!v.has_utc) return SimSpecError::kMissingUtc;
+  spec.sky.conditions.utc = catalog::utc_from_unix_ns(spec.camera.start_utc_unix_ns);
+  if (const auto time = catalog::time_scales(spec.sky.conditions);
+      !time.ok() && time.error() == catalog::AstrometryError::kTimeScalesNeeded) {
+    return SimSpecError::kTimeScalesNeeded;
+  }
   catalog::Site& site = spec.sky.conditions.site;
   site.latitude_rad = v.lat_deg * kDeg;
   site.east_longitude_rad = v.lon_deg * kDeg;
   site.height_m = v.height_m;
-  spec.sky.conditions.accept_dubious_year = true;
   spec.sky.r_base_from_ned =
       calib::r_base_from_ned({v.heading_deg * kDeg, v.pitch_deg * kDeg, v.roll_deg * kDeg});
   TruthCamera& cam = spec.sky.camera;

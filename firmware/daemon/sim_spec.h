@@ -15,9 +15,10 @@
 namespace zenith::firmware::daemon {
 
 enum class SimSpecError : std::uint8_t {
-  kUnknownKey = 1,  // a key that is not in the list
-  kBadValue,        // a value that is not a number (or ISO time) or out of its range
-  kMissingUtc,      // no utc= given: the simulated sky needs a time
+  kUnknownKey = 1,    // a key that is not in the list
+  kBadValue,          // a value that is not a number (or ISO time) or out of its range
+  kMissingUtc,        // no utc= given: the simulated sky needs a time
+  kTimeScalesNeeded,  // utc after kLastDayOfDefaultTimeScales without tai_utc= and dut1=
 };
 
 const char* to_string(SimSpecError error);

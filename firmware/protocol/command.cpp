@@ -37,6 +37,8 @@ constexpr CommandSpelling kCommands[] = {
     {CommandId::kGetRate, "GET", "RATE", 2, "GET.RATE"},
     {CommandId::kSetOutput, "SET", "OUTPUT", 0, "SET.OUTPUT"},  // 3..6, checked below
     {CommandId::kGetOutput, "GET", "OUTPUT", 2, "GET.OUTPUT"},
+    {CommandId::kSetTime, "SET", "TIME", 4, "SET.TIME"},
+    {CommandId::kGetTime, "GET", "TIME", 2, "GET.TIME"},
 };
 
 const CommandSpelling* find_spelling(CommandId id) {
@@ -53,6 +55,7 @@ constexpr double kMaxTemperatureC = 70.0;
 constexpr double kMinSiteHeightM = -1000.0;
 constexpr double kMaxSiteHeightM = 10000.0;
 constexpr double kMaxDut1S = 1.0;
+constexpr double kMaxTaiMinusUtcS = 100.0;
 constexpr double kMinFocalLengthMm = 1.0;
 constexpr double kMaxFocalLengthMm = 2000.0;
 constexpr double kMinPixelPitchUm = 0.5;
@@ -67,6 +70,24 @@ NakCode parse_number(const Sentence& s, std::size_t index, double min_value, dou
   if (!value) return NakCode::kBadValue;
   if (!(*value >= min_value && *value <= max_value)) return NakCode::kOutOfRange;
   out = *value;
+  return kNoError;
+}
+
+// SET,TIME: TAI - UTC in whole seconds and UT1 - UTC; an empty field is the default.
+NakCode parse_time(const Sentence& s, Settings& v) {
+  v.tai_minus_utc_s.reset();
+  v.dut1_s.reset();
+  if (!s.fields[2].empty()) {
+    double seconds = 0.0;
+    if (auto e = parse_number(s, 2, 0.0, kMaxTaiMinusUtcS, seconds); e != kNoError) return e;
+    if (seconds != static_cast<double>(static_cast<int>(seconds))) return NakCode::kBadValue;
+    v.tai_minus_utc_s = seconds;
+  }
+  if (!s.fields[3].empty()) {
+    double seconds = 0.0;
+    if (auto e = parse_number(s, 3, -kMaxDut1S, kMaxDut1S, seconds); e != kNoError) return e;
+    v.dut1_s = seconds;
+  }
   return kNoError;
 }
 
@@ -143,8 +164,14 @@ NakCode parse_arguments(const Sentence& s, Command& command) {
       }
       return parse_number(s, 4, kMinSiteHeightM, kMaxSiteHeightM, v.site.height_m);
     }
-    case CommandId::kSetDut1:
-      return parse_number(s, 2, -kMaxDut1S, kMaxDut1S, v.dut1_s);
+    case CommandId::kSetDut1: {
+      double seconds = 0.0;
+      if (auto e = parse_number(s, 2, -kMaxDut1S, kMaxDut1S, seconds); e != kNoError) return e;
+      v.dut1_s = seconds;
+      return kNoError;
+    }
+    case CommandId::kSetTime:
+      return parse_time(s, v);
     case CommandId::kSetOptics: {
       if (auto e =
               parse_number(s, 2, kMinFocalLengthMm, kMaxFocalLengthMm, v.optics.focal_length_mm);
@@ -257,6 +284,10 @@ bool apply_setting(const Command& command, Settings& settings) {
       settings.site = v.site;
       return true;
     case CommandId::kSetDut1:
+      settings.dut1_s = v.dut1_s;
+      return true;
+    case CommandId::kSetTime:
+      settings.tai_minus_utc_s = v.tai_minus_utc_s;
       settings.dut1_s = v.dut1_s;
       return true;
     case CommandId::kSetOptics:

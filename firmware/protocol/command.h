@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string_view>
 
 #include "calib/result.h"
@@ -56,6 +57,8 @@ enum class CommandId : std::uint8_t {
   kGetRate,
   kSetOutput,
   kGetOutput,
+  kSetTime,
+  kGetTime,
 };
 
 // The name in ACK/NAK responses: "UNLOCK", "CAL.FACTORY", "SET.WEATHER", ...; "UNKNOWN" for
@@ -117,7 +120,10 @@ struct Settings {
   BaseAttitudeDeg base;
   Weather weather;
   Site site;
-  double dut1_s = 0.0;
+  // SET,TIME (both) and SET,DUT1: TAI - UTC (IERS Bulletin C) and UT1 - UTC (Bulletin A), s.
+  // Empty: the defaults, ERFA's leap-second table and 0 (catalog::ObservingConditions).
+  std::optional<double> tai_minus_utc_s;
+  std::optional<double> dut1_s;
   Optics optics;
   double rate_hz = 1.0;
   OutputSelection output;

@@ -83,7 +83,21 @@ void add_settings(SentenceWriter& writer, CommandId id, const Settings& s) {
       return;
     case CommandId::kSetDut1:
     case CommandId::kGetDut1:
-      writer.add_fixed(s.dut1_s, 4);
+      writer.add_fixed(s.dut1_s.value_or(0.0), 4);
+      return;
+    case CommandId::kSetTime:
+    case CommandId::kGetTime:
+      // Empty fields: the defaults (ERFA's table, 0), as SET,TIME takes them.
+      if (s.tai_minus_utc_s) {
+        writer.add_fixed(*s.tai_minus_utc_s, 0);
+      } else {
+        writer.add_empty();
+      }
+      if (s.dut1_s) {
+        writer.add_fixed(*s.dut1_s, 4);
+      } else {
+        writer.add_empty();
+      }
       return;
     case CommandId::kSetOptics:
     case CommandId::kGetOptics:
@@ -124,6 +138,7 @@ SentenceResult write_att(std::span<char> out, const AttitudeReport& r, int angle
   writer.add_unsigned(r.stars);
   writer.add_unsigned(r.calibration_sequence);
   writer.add_unsigned(static_cast<std::uint8_t>(r.status));
+  if (r.time_flag != TimeFlag::kKnown) writer.add_unsigned(static_cast<std::uint8_t>(r.time_flag));
   return writer.finish();
 }
 

@@ -73,6 +73,17 @@ enum class AttitudeStatus : std::uint8_t {
   kCameraFault = 3,  // no usable frame (camera error, dropped frame): angles empty
 };
 
+// Time flag of $PZEN,ATT, the field after the status, sent only when not kKnown (so that a
+// sentence without it is unchanged); the numbers are part of the protocol.
+enum class TimeFlag : std::uint8_t {
+  kKnown = 0,                 // TAI - UTC and UT1 - UTC from ERFA's table or SET,TIME
+  kTaiMinusUtcPastTable = 1,  // date past ERFA's table: TAI - UTC is its last value
+  // Date after catalog::kLastDayOfDefaultTimeScales (2035-12-31): the SET,TIME values alone.
+  kOperatorTimeScales = 2,
+  // Such a date without SET,TIME: no attitude (status 2).
+  kTimeScalesNeeded = 3,
+};
+
 struct AttitudeReport {
   double utc_seconds_of_day = 0.0;  // mid-exposure time of the frame
   double heading_deg = 0.0;         // 0..360
@@ -84,15 +95,16 @@ struct AttitudeReport {
   std::uint32_t stars = 0;
   std::uint32_t calibration_sequence = 0;  // 0 when no calibration is loaded
   AttitudeStatus status = AttitudeStatus::kNoSolution;
+  TimeFlag time_flag = TimeFlag::kKnown;
   bool has_angles() const {
     return status == AttitudeStatus::kBase || status == AttitudeStatus::kCamera;
   }
 };
 
 // $PZEN,ATT,<hhmmss.sss>,<heading_deg>,<pitch_deg>,<roll_deg>,<sigma_heading_deg>,
-// <sigma_pitch_deg>,<sigma_roll_deg>,<stars>,<calibration sequence>,<status>: angles and
-// sigmas with 4 decimals; should that exceed 82 characters, the sigmas and then the angles
-// lose decimals until it fits.
+// <sigma_pitch_deg>,<sigma_roll_deg>,<stars>,<calibration sequence>,<status>[,<time flag>]:
+// angles and sigmas with 4 decimals; should that exceed 82 characters, the sigmas and then
+// the angles lose decimals until it fits.
 SentenceResult format_att(std::span<char> out, const AttitudeReport& report);
 
 // $HEHDT,<heading_deg>,T: the base's true heading (3 decimals); empty unless status kBase.

@@ -3,23 +3,10 @@
 #include <cmath>
 
 namespace zenith::firmware {
-namespace {
-
-constexpr double kUnixEpochJd = 2440587.5;
-constexpr std::int64_t kNsPerDay = 86'400'000'000'000;
-
-}  // namespace
-
-catalog::UtcInstant utc_from_unix_ns(std::int64_t utc_unix_ns) {
-  const std::int64_t days = utc_unix_ns / kNsPerDay;
-  const std::int64_t rest_ns = utc_unix_ns % kNsPerDay;
-  return {kUnixEpochJd + static_cast<double>(days),
-          static_cast<double>(rest_ns) / static_cast<double>(kNsPerDay)};
-}
 
 hal::HalError SkySceneProvider::fill_scene(std::uint64_t, std::int64_t utc_mid_unix_ns,
                                            double exposure_s, hal::sim::Scene& scene) {
-  spec_.conditions.utc = utc_from_unix_ns(utc_mid_unix_ns);
+  spec_.conditions.utc = catalog::utc_from_unix_ns(utc_mid_unix_ns);
   star_count_ = 0;
   const auto imaged = image_sky(catalog_, spec_, cone_, stars_);
   if (!imaged.ok()) {

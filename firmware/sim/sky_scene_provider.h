@@ -20,10 +20,6 @@ inline constexpr double kDefaultZeroPointEPerS = 1.5e7;
 
 inline constexpr std::size_t kMaxSkyStars = hal::sim::kMaxSceneStars;
 
-// UTC instant of ns since 1970 (the camera's clock) for ERFA; leap seconds are not counted in
-// Unix time, so a frame inside a leap second is off by that second.
-catalog::UtcInstant utc_from_unix_ns(std::int64_t utc_unix_ns);
-
 class SkySceneProvider final : public hal::sim::SceneProvider {
  public:
   // `catalog` must outlive the provider. `spec.conditions.utc` is replaced per frame.

@@ -50,7 +50,7 @@ struct PipelineFixture {
       std::abort();
     }
     context.conditions = spec.conditions;
-    context.conditions.utc = firmware::utc_from_unix_ns(frame.utc_mid_unix_ns);
+    context.conditions.utc = catalog::utc_from_unix_ns(frame.utc_mid_unix_ns);
   }
 };
 

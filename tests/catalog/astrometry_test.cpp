@@ -62,9 +62,9 @@ TEST(ObservedPlaces, AgreeWithEraAtco13CalledDirectly) {
         ObservingConditions c;
         c.utc = utc(time);
         c.site = site;
-        c.earth = {-0.25, 0.12, 0.33};
+        c.dut1_s = -0.25;
+        c.earth = {0.12, 0.33};
         c.weather = weather;
-        c.accept_dubious_year = true;
         ObservedPlaceContext context;
         ASSERT_TRUE(context.init(c).ok());
         for (double el_deg : {89.9, 75.0, 50.0, 25.0}) {
@@ -86,7 +86,7 @@ TEST(ObservedPlaces, AgreeWithEraAtco13CalledDirectly) {
                 star.ra_rad, star.dec_rad,
                 star.pm_ra_cosdec_mas_per_yr / 1000.0 * kRadPerArcsec / std::cos(star.dec_rad),
                 star.pm_dec_mas_per_yr / 1000.0 * kRadPerArcsec, star.parallax_mas / 1000.0, 0.0,
-                c.utc.jd1, c.utc.jd2, c.earth.dut1_s, site.east_longitude_rad, site.latitude_rad,
+                c.utc.jd1, c.utc.jd2, *c.dut1_s, site.east_longitude_rad, site.latitude_rad,
                 site.height_m, c.earth.xp_arcsec * kRadPerArcsec, c.earth.yp_arcsec * kRadPerArcsec,
                 weather.pressure_hpa, weather.temperature_c, weather.relative_humidity,
                 weather.wavelength_um, &aob, &zob, &hob, &dob, &rob, &eo);
@@ -138,9 +138,9 @@ TEST(ObservedPlaces, AgreeWithAstropyWithinOneMas) {
     ObservingConditions c;
     c.utc = utc(r.utc.c_str());
     c.site = {r.lat * kRadPerDeg, r.lon * kRadPerDeg, r.height};
-    c.earth = {r.dut1, r.xp, r.yp};
+    c.dut1_s = r.dut1;
+    c.earth = {r.xp, r.yp};
     c.weather = {r.pressure, r.temperature, r.humidity, r.wavelength};
-    c.accept_dubious_year = true;  // the 2030 rows
     ObservedPlaceContext context;
     ASSERT_TRUE(context.init(c).ok()) << r.utc;
     CatalogStar star;
@@ -190,10 +190,10 @@ TEST(SeedEpoch, SiderealTimeAndZenithNextToThePaper) {
   const double paper_alpha0 = (22.0 + 36.0 / 60 + 57.5 / 3600) * kRadPerDeg;
   const double paper_delta0 = (38.0 + 31.0 / 60 + 20.3 / 3600) * kRadPerDeg;
   ObservingConditions c = seed_conditions();
-  c.earth.dut1_s = -0.3976;
+  c.dut1_s = -0.3976;
   ObservedPlaceContext with_ut1;
   ASSERT_TRUE(with_ut1.init(c).ok());
-  c.earth.dut1_s = 0.0;
+  c.dut1_s = 0.0;
   ObservedPlaceContext with_utc;
   ASSERT_TRUE(with_utc.init(c).ok());
   const auto arcsec = [](double a, double b) {
@@ -237,7 +237,7 @@ TEST(SeedEpoch, TheJ2000ShortcutCostsAboutElevenArcminutes) {
       {21.97679, 38.68169}, {24.56489, 38.81722}, {23.87319, 38.99310}, {22.18576, 39.46532}};
   const CatalogView view = default_catalog();
   ObservingConditions c = seed_conditions();
-  c.earth.dut1_s = -0.3976;
+  c.dut1_s = -0.3976;
   ObservedPlaceContext context;
   ASSERT_TRUE(context.init(c).ok());
   const Eigen::Matrix3d r_ned_from_app = context.r_ned_from_apparent();
@@ -327,8 +327,13 @@ TEST(ObservedPlaces, BadInputGivesClearErrorsNotNaN) {
   EXPECT_EQ(with([&](auto& c) { c.site.latitude_rad = nan; }), E::kBadLatitude);
   EXPECT_EQ(with([](auto& c) { c.site.east_longitude_rad = 7.0; }), E::kBadLongitude);
   EXPECT_EQ(with([](auto& c) { c.site.height_m = 20000.0; }), E::kBadHeight);
-  EXPECT_EQ(with([](auto& c) { c.earth.dut1_s = 1.5; }), E::kBadEarthOrientation);
-  EXPECT_EQ(with([](auto& c) { c.earth.xp_arcsec = 5.0; }), E::kBadEarthOrientation);
+  EXPECT_EQ(with([](auto& c) { c.dut1_s = 1.5; }), E::kBadDut1);
+  EXPECT_EQ(with([&](auto& c) { c.dut1_s = nan; }), E::kBadDut1);
+  EXPECT_EQ(with([](auto& c) { c.tai_minus_utc_s = 34.5; }), E::kBadTaiMinusUtc);
+  EXPECT_EQ(with([](auto& c) { c.tai_minus_utc_s = -1.0; }), E::kBadTaiMinusUtc);
+  EXPECT_EQ(with([](auto& c) { c.tai_minus_utc_s = 101.0; }), E::kBadTaiMinusUtc);
+  EXPECT_EQ(with([&](auto& c) { c.tai_minus_utc_s = nan; }), E::kBadTaiMinusUtc);
+  EXPECT_EQ(with([](auto& c) { c.earth.xp_arcsec = 5.0; }), E::kBadPolarMotion);
   EXPECT_EQ(with([](auto& c) { c.weather.pressure_hpa = -1.0; }), E::kBadPressure);
   EXPECT_EQ(with([](auto& c) { c.weather.pressure_hpa = 5000.0; }), E::kBadPressure);
   EXPECT_EQ(with([](auto& c) { c.weather.temperature_c = 150.0; }), E::kBadTemperature);
@@ -336,13 +341,10 @@ TEST(ObservedPlaces, BadInputGivesClearErrorsNotNaN) {
   EXPECT_EQ(with([](auto& c) { c.weather.wavelength_um = 0.0; }), E::kBadWavelength);
   EXPECT_EQ(with([&](auto& c) { c.utc.jd2 = nan; }), E::kBadDate);
   EXPECT_EQ(with([](auto& c) { c.utc = {2436934.5, -1.0}; }), E::kBadDate);  // 1959
-  // ERFA 2.0.0 trusts its leap-second table to 2026; later years are refused unless asked for.
-  EXPECT_EQ(with([](auto& c) { c.utc = utc("2030-01-01T00:00:00Z"); }), E::kDubiousYear);
-  EXPECT_EQ(with([](auto& c) {
-              c.utc = utc("2030-01-01T00:00:00Z");
-              c.accept_dubious_year = true;
-            }),
-            std::nullopt);
+  // Past ERFA's table (2.0.0: after 2026) the defaults serve until kLastDayOfDefaultTimeScales
+  // (time_scales_test.cpp); after it both values are needed.
+  EXPECT_EQ(with([](auto& c) { c.utc = utc("2030-01-01T00:00:00Z"); }), std::nullopt);
+  EXPECT_EQ(with([](auto& c) { c.utc = utc("2036-01-01T00:00:00Z"); }), E::kTimeScalesNeeded);
 
   EXPECT_EQ(parse_utc_iso8601("1950-01-01T00:00:00Z").error(), E::kBadDate);
   EXPECT_EQ(parse_utc_iso8601("2011-13-01T00:00:00Z").error(), E::kBadDate);

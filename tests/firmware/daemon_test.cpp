@@ -393,5 +393,67 @@ TEST_F(DaemonTest, OutputRateThinsTheOutputByFrameTime) {
   EXPECT_EQ(daemon_->counters().attitudes, 4u);
 }
 
+// A sim camera dated 2040-01-01 (its sky made with TAI - UTC 37 s, UT1 - UTC 0): without
+// SET,TIME the daemon gives no attitude, says why in its log and flags it (ATT time flag 3);
+// after SET,TIME it answers with attitudes flagged 2 (the operator's values alone).
+TEST_F(DaemonTest, A2040FrameNeedsSetTimeAndThenCarriesTheTimeFlag) {
+  make_sim_daemon(sim_options("2040-01-01T10:42:01Z", 0, 1.0, "tai_utc=37,dut1=0"));
+  ::testing::internal::CaptureStderr();
+  send(site_commands());
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const std::string refused_log = ::testing::internal::GetCapturedStderr();
+  const auto refused = lines_with(output(), "$PZEN,ATT");
+  ASSERT_EQ(refused.size(), 1u);
+  ASSERT_EQ(refused[0].size(), 13u);
+  EXPECT_EQ(refused[0][11], "2");  // no attitude
+  EXPECT_EQ(refused[0][12], "3");  // because the time scales are needed
+  EXPECT_TRUE(refused_log.find("$PZEN,SET,TIME,<tai_utc_s>,<dut1_s>") != std::string::npos)
+      << refused_log;
+  EXPECT_TRUE(refused_log.find("IERS Bulletin C") != std::string::npos) << refused_log;
+
+  ::testing::internal::CaptureStderr();
+  send(nmea("PZEN,SET,TIME,37,0") + nmea("PZEN,GET,TIME"));
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const std::string accepted_log = ::testing::internal::GetCapturedStderr();
+  const std::string out = output();
+  EXPECT_NE(out.find(nmea("PZEN,ACK,SET.TIME,37,0.0000")), std::string::npos) << out;
+  EXPECT_NE(out.find(nmea("PZEN,ACK,GET.TIME,37,0.0000")), std::string::npos) << out;
+  const auto att = lines_with(out, "$PZEN,ATT");
+  ASSERT_EQ(att.size(), 1u) << out;
+  ASSERT_EQ(att[0].size(), 13u) << out;
+  EXPECT_EQ(att[0][11], "1") << out;  // the camera's attitude (no calibration stored)
+  EXPECT_EQ(att[0][12], "2") << out;  // on the operator's time scales alone
+  EXPECT_FALSE(att[0][3].empty());
+  EXPECT_EQ(daemon_->settings().tai_minus_utc_s, 37.0);
+  EXPECT_EQ(daemon_->settings().dut1_s, 0.0);
+  EXPECT_TRUE(accepted_log.find("time flag 2") != std::string::npos) << accepted_log;
+  EXPECT_EQ(daemon_->state(), DaemonState::kTracking);
+}
+
+// 2027-03-01: past ERFA's table, the defaults serve with time flag 1 and one log line.
+TEST_F(DaemonTest, A2027FrameGivesAnAttitudeWithTimeFlag1) {
+  make_sim_daemon(sim_options("2027-03-01T06:49:27Z", 0, 1.0));
+  ::testing::internal::CaptureStderr();
+  send(site_commands());
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const std::string log = ::testing::internal::GetCapturedStderr();
+  const auto att = lines_with(output(), "$PZEN,ATT");
+  ASSERT_EQ(att.size(), 2u);
+  for (const auto& fields : att) {
+    ASSERT_EQ(fields.size(), 13u);
+    EXPECT_EQ(fields[11], "1");
+    EXPECT_EQ(fields[12], "1");
+  }
+  EXPECT_NE(log.find("2027-03-01 is past ERFA's leap-second table"), std::string::npos) << log;
+  EXPECT_EQ(log.find("time flag 1"), log.rfind("time flag 1")) << "logged once: " << log;
+  // SET,TIME with TAI - UTC settles it: the flag goes (an ATT of 11 fields again).
+  send(nmea("PZEN,SET,TIME,37,"));
+  EXPECT_EQ(daemon_->step(), StepOutcome::kContinue);
+  const auto settled = lines_with(output(), "$PZEN,ATT");
+  ASSERT_EQ(settled.size(), 1u);
+  EXPECT_EQ(settled[0].size(), 12u);
+  EXPECT_FALSE(daemon_->settings().dut1_s.has_value());
+}
+
 }  // namespace
 }  // namespace zenith::firmware::daemon::test

@@ -138,11 +138,10 @@ class SkyGenerator {
     const auto utc_ns =
         start_2024_ns + static_cast<std::int64_t>(u(rng) * 2.0 * 365.25 * 86400.0) * 1'000'000'000;
     catalog::ObservingConditions& c = t.spec.conditions;
-    c.utc = utc_from_unix_ns(utc_ns);
+    c.utc = catalog::utc_from_unix_ns(utc_ns);
     c.weather.pressure_hpa = 1013.0;
     c.weather.temperature_c = 15.0;
     c.weather.relative_humidity = 0.5;
-    c.accept_dubious_year = true;
     double tilt_max_deg = o.base_tilt_max_deg;
     if (pointing == Pointing::kUniform) {
       c.site.latitude_rad = std::asin(2.0 * u(rng) - 1.0);

@@ -105,7 +105,7 @@ class PipelineTest : public ::testing::Test {
       EXPECT_EQ(camera.next_frame(frame, 0), hal::HalError::kNone);
       FrameContext context;
       context.conditions = spec.conditions;
-      context.conditions.utc = utc_from_unix_ns(frame.utc_mid_unix_ns);
+      context.conditions.utc = catalog::utc_from_unix_ns(frame.utc_mid_unix_ns);
       if (processing_weather != nullptr) context.conditions.weather = *processing_weather;
       context.r_base_from_ned = spec.r_base_from_ned;
       FrameRecord record;

@@ -51,8 +51,8 @@ TEST(CommandTest, ParsesCommandsWithoutArguments) {
       {"PZEN,CAL,GET", CommandId::kCalGet},       {"PZEN,CAL,RESTORE", CommandId::kCalRestore},
       {"PZEN,GET,BASE", CommandId::kGetBase},     {"PZEN,GET,WEATHER", CommandId::kGetWeather},
       {"PZEN,GET,SITE", CommandId::kGetSite},     {"PZEN,GET,DUT1", CommandId::kGetDut1},
-      {"PZEN,GET,OPTICS", CommandId::kGetOptics}, {"PZEN,GET,RATE", CommandId::kGetRate},
-      {"PZEN,GET,OUTPUT", CommandId::kGetOutput},
+      {"PZEN,GET,TIME", CommandId::kGetTime},     {"PZEN,GET,OPTICS", CommandId::kGetOptics},
+      {"PZEN,GET,RATE", CommandId::kGetRate},     {"PZEN,GET,OUTPUT", CommandId::kGetOutput},
   };
   for (const auto& [body, id] : cases) {
     const auto command = command_of(body);
@@ -70,7 +70,7 @@ TEST(CommandTest, SetCommandsChangeOnlyTheirSetting) {
   EXPECT_DOUBLE_EQ(settings.weather.pressure_hpa, 1013.25);
   EXPECT_DOUBLE_EQ(settings.weather.temperature_c, 15.5);
   EXPECT_DOUBLE_EQ(settings.weather.relative_humidity, 0.40);
-  EXPECT_DOUBLE_EQ(settings.dut1_s, defaults.dut1_s);
+  EXPECT_EQ(settings.dut1_s, defaults.dut1_s);
   EXPECT_DOUBLE_EQ(settings.site.height_m, defaults.site.height_m);
 
   command = command_of("PZEN,SET,BASE,90,-1.5,2.25");
@@ -91,7 +91,19 @@ TEST(CommandTest, SetCommandsChangeOnlyTheirSetting) {
   command = command_of("PZEN,SET,DUT1,-0.1234");
   ASSERT_TRUE(command.ok());
   EXPECT_TRUE(apply_setting(*command, settings));
-  EXPECT_DOUBLE_EQ(settings.dut1_s, -0.1234);
+  EXPECT_EQ(settings.dut1_s, -0.1234);
+
+  // SET,TIME: both values; empty fields back to the defaults.
+  command = command_of("PZEN,SET,TIME,38,0.4");
+  ASSERT_TRUE(command.ok());
+  EXPECT_TRUE(apply_setting(*command, settings));
+  EXPECT_EQ(settings.tai_minus_utc_s, 38.0);
+  EXPECT_EQ(settings.dut1_s, 0.4);
+  command = command_of("PZEN,SET,TIME,,");
+  ASSERT_TRUE(command.ok());
+  EXPECT_TRUE(apply_setting(*command, settings));
+  EXPECT_FALSE(settings.tai_minus_utc_s.has_value());
+  EXPECT_FALSE(settings.dut1_s.has_value());
 
   command = command_of("PZEN,SET,OPTICS,160.5,8.4,8.39");
   ASSERT_TRUE(command.ok());
@@ -153,6 +165,10 @@ TEST(CommandTest, NaksEachKindOfBadCommand) {
       {"PZEN,SET,SITE,95,0,0", NakCode::kOutOfRange},
       {"PZEN,SET,SITE,0,0,", NakCode::kBadValue},
       {"PZEN,SET,DUT1,1.5", NakCode::kOutOfRange},
+      {"PZEN,SET,TIME,37,1.5", NakCode::kOutOfRange},
+      {"PZEN,SET,TIME,101,0", NakCode::kOutOfRange},
+      {"PZEN,SET,TIME,37.5,0", NakCode::kBadValue},
+      {"PZEN,SET,TIME,37", NakCode::kWrongFieldCount},
       {"PZEN,SET,OPTICS,0,8,8", NakCode::kOutOfRange},
       {"PZEN,SET,RATE,0", NakCode::kOutOfRange},
       {"PZEN,SET,RATE,51", NakCode::kOutOfRange},

@@ -134,6 +134,16 @@ TEST_F(ProtocolDocumentFormatTest, ResponsesAreWrittenAsDocumented) {
   ASSERT_TRUE(apply_setting(weather, settings));
   expect_documented(format_ack(buffer_, weather, settings));
   expect_documented(format_ack(buffer_, command_of("$PZEN,GET,OUTPUT*48"), Settings{}));
+  const Command time = command_of("$PZEN,SET,TIME,37,-0.1234*65");
+  ASSERT_TRUE(apply_setting(time, settings));
+  expect_documented(format_ack(buffer_, time, settings));
+  expect_documented(format_ack(buffer_, command_of("$PZEN,GET,TIME*42"), Settings{}));
+  AttitudeReport flagged{
+      (11 * 60 + 53) * 60 + 39.343, 123.45678, -1.23456, 0.54321, 0.0012, 0.0005, 0.0007, 12, 3,
+      AttitudeStatus::kBase};
+  expect_documented(format_att(buffer_, flagged));
+  flagged.time_flag = TimeFlag::kTaiMinusUtcPastTable;
+  expect_documented(format_att(buffer_, flagged));
   expect_documented(format_cal_status(buffer_, {CalibrationKind::kSelf, 3, 20, 41}));
   expect_documented(format_cal_get(
       buffer_,

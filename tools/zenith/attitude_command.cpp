@@ -147,6 +147,14 @@ void add_attitude_json(const firmware::AttitudeEstimate& a, nlohmann::json& r) {
   r["residual_rms_arcsec"] = a.residual_rms_rad * kArcsecPerRad;
 }
 
+// The error of a frame without attitude; an astrometry refusal names the input and option.
+std::string attitude_failure(const firmware::FramePipeline& pipeline, firmware::PipelineError error,
+                             const catalog::ObservingConditions& conditions) {
+  return error == firmware::PipelineError::kAstrometry
+             ? astrometry_rejection(pipeline.last_astrometry_error(), conditions)
+             : firmware::to_string(error);
+}
+
 struct HostDeadline {
   std::chrono::steady_clock::time_point at;
   static bool expired(const void* self) {
@@ -196,13 +204,14 @@ bool lost_in_space_frame(const AttitudeArgs& args, const LoadedFrame& frame,
   }
   const catalog::ObservingConditions conditions = conditions_for(args.observing, &frame.info);
   r["utc"] = iso_from_utc(conditions.utc);
+  r["warnings"] = time_warnings(conditions);
   const auto observed = pipeline.lost_in_space_stars(conditions, stars);
   const auto estimate =
       observed.ok() ? pipeline.attitude(stars, params)
                     : Result<firmware::AttitudeEstimate, firmware::PipelineError>(observed.error());
   if (!estimate.ok()) {
     r["valid"] = false;
-    r["error"] = firmware::to_string(estimate.error());
+    r["error"] = attitude_failure(pipeline, estimate.error(), conditions);
     return false;
   }
   add_attitude_json(*estimate, r);
@@ -262,10 +271,11 @@ bool lost_in_space_frames(const AttitudeArgs& args, nlohmann::json& results) {
   auto stars = std::make_unique<firmware::FrameStars>();
   for (const std::string& path : args.frames) {
     const LoadedFrame frame = load_frame(path);
-    nlohmann::json r = {{"frame", path}};
+    nlohmann::json r = {{"frame", path}, {"warnings", nlohmann::json::array()}};
     if (!lost_in_space_frame(args, frame, params, *pipeline, *stars, r)) {
       all_valid = false;
     }
+    print_warnings(r["warnings"].get<std::vector<std::string>>());
     if (!args.json) print_lost_in_space(r);
     results.push_back(r);
   }
@@ -288,7 +298,9 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
     firmware::FrameContext context;
     context.conditions = conditions_for(args.observing, &frame.info);
     context.r_base_from_ned = prior;
-    nlohmann::json r = {{"frame", path}, {"utc", iso_from_utc(context.conditions.utc)}};
+    nlohmann::json r = {{"frame", path},
+                        {"utc", iso_from_utc(context.conditions.utc)},
+                        {"warnings", time_warnings(context.conditions)}};
     const auto processed = pipeline->process(frame.view(), context, *stars);
     const auto estimate =
         processed.ok()
@@ -297,7 +309,7 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
     if (!estimate.ok()) {
       all_valid = false;
       r["valid"] = false;
-      r["error"] = firmware::to_string(estimate.error());
+      r["error"] = attitude_failure(*pipeline, estimate.error(), context.conditions);
       r["stars_detected"] = stars->detected;
     } else {
       const firmware::AttitudeEstimate& a = *estimate;
@@ -305,6 +317,7 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
       add_attitude_json(a, r);
       r["identification"] = firmware::to_string(stars->identified_by);
     }
+    print_warnings(r["warnings"].get<std::vector<std::string>>());
     if (!args.json) {
       if (r["valid"]) {
         std::printf("%s  heading %.5f  pitch %.5f  roll %.5f deg  (%zu stars)\n",

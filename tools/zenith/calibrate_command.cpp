@@ -53,7 +53,10 @@ calib::SolveOptions solve_options(const CalibrateArgs& args, const calib::Optics
 }
 
 std::string pipeline_failure(const firmware::FramePipeline& pipeline, firmware::PipelineError error,
-                             std::size_t detected) {
+                             std::size_t detected, const catalog::ObservingConditions& conditions) {
+  if (error == firmware::PipelineError::kAstrometry) {
+    return astrometry_rejection(pipeline.last_astrometry_error(), conditions);
+  }
   std::string detail = firmware::to_string(error);
   if (error == firmware::PipelineError::kIdentification) {
     detail += std::string(" (") +
@@ -62,9 +65,6 @@ std::string pipeline_failure(const firmware::FramePipeline& pipeline, firmware::
               " stars detected — lengthen the exposure, check focus and clouds, check the "
               "time and site (--utc, --lat, --lon) and the base attitude, or widen "
               "--prior-radius)";
-  } else if (error == firmware::PipelineError::kAstrometry) {
-    detail +=
-        std::string(" (") + std::string(catalog::to_string(pipeline.last_astrometry_error())) + ")";
   }
   return detail;
 }
@@ -135,7 +135,9 @@ void run_calibrate(const CalibrateArgs& args) {
     const auto processed = pipeline->process(frame.view(), frame_context, *stars);
     if (!processed.ok()) {
       fail(args, ExitStatus::kNoSolution,
-           path + ": " + pipeline_failure(*pipeline, processed.error(), stars->detected));
+           path + ": " +
+               pipeline_failure(*pipeline, processed.error(), stars->detected,
+                                frame_context.conditions));
     }
     CalibrationFrameRecord record;
     record.path = path;
@@ -187,6 +189,7 @@ void run_calibrate(const CalibrateArgs& args) {
     fail(args, ExitStatus::kNoSolution, message);
   }
   nlohmann::json result = calibration_json(*solution, args.model, context);
+  print_warnings(result["warnings"].get<std::vector<std::string>>());
   const bool valid = solution->quality.valid();
   if (!valid) result["error"] = "not valid: " + result["invalid_reasons"].get<std::string>();
   if (previous) result["comparison"] = compare_with_previous(result, *previous);

@@ -1,5 +1,6 @@
 #include "tools/zenith/calibration_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -190,12 +191,21 @@ nlohmann::json calibration_json(const calib::CalibrationSolution& s, int model,
   const AxisSigma axes_sigma = axis_sigma(s.params, q.covariance);
   const std::vector<std::string> reasons = reason_list(q.invalid_reasons);
   const catalog::ObservingConditions& first = context.frames.front().conditions;
+  // The first frame's time scales stand for all (the options are the same for every frame).
+  const auto time = catalog::time_scales(first);
+  std::vector<std::string> warnings;
+  for (const CalibrationFrameRecord& f : context.frames) {
+    for (const std::string& w : time_warnings(f.conditions)) {
+      if (std::find(warnings.begin(), warnings.end(), w) == warnings.end()) warnings.push_back(w);
+    }
+  }
   const calib::ValidityLimits& l = context.limits;
   const calib::Optics& o = context.optics;
   return {
       {"valid", q.valid()},
       {"invalid_reasons", join(reasons)},
       {"invalid_reason_list", reasons},
+      {"warnings", warnings},
       {"model", model},
       {"frames", context.frames.size()},
       {"stars_used", q.stars_used},
@@ -248,7 +258,10 @@ nlohmann::json calibration_json(const calib::CalibrationSolution& s, int model,
          {{"pressure_hpa", first.weather.pressure_hpa},
           {"temperature_c", first.weather.temperature_c},
           {"relative_humidity", first.weather.relative_humidity}}},
-        {"dut1_s", first.earth.dut1_s},
+        {"tai_minus_utc_s", time ? time->tai_minus_utc_s : 0.0},
+        {"tai_minus_utc_given", first.tai_minus_utc_s.has_value()},
+        {"dut1_s", time ? time->dut1_s : 0.0},
+        {"dut1_given", first.dut1_s.has_value()},
         {"base_attitude_deg",
          {{"heading", context.base_attitude.heading_rad * kDegPerRad},
           {"pitch", context.base_attitude.pitch_rad * kDegPerRad},

@@ -49,8 +49,7 @@ struct ConeArgs {
   double pressure_hpa = 0.0;
   double temperature_c = 15.0;
   double humidity = 0.0;
-  double dut1_s = 0.0;
-  bool accept_dubious_year = false;
+  TimeScaleOptions time;
   bool json = false;
 };
 
@@ -160,18 +159,16 @@ std::unique_ptr<catalog::ObservedPlaceContext> make_context(const ConeArgs& args
   catalog::ObservingConditions conditions;
   conditions.utc = *utc;
   conditions.site = {*args.lat_deg / kDegPerRad, *args.lon_deg / kDegPerRad, args.height_m};
-  conditions.earth.dut1_s = args.dut1_s;
+  conditions.tai_minus_utc_s = args.time.tai_minus_utc_s;
+  conditions.dut1_s = args.time.dut1_s;
   conditions.weather.pressure_hpa = args.pressure_hpa;
   conditions.weather.temperature_c = args.temperature_c;
   conditions.weather.relative_humidity = args.humidity;
-  conditions.accept_dubious_year = args.accept_dubious_year;
   auto context = std::make_unique<catalog::ObservedPlaceContext>();
   if (auto status = context->init(conditions); !status) {
-    throw CommandError(
-        ExitStatus::kUsage,
-        "the observing conditions are not usable: " + std::string(to_string(status.error())) +
-            " — check --utc, --lat, --lon, --height and the weather options");
+    throw CommandError(ExitStatus::kUsage, astrometry_rejection(status.error(), conditions));
   }
+  print_warnings(time_warnings(conditions));
   return context;
 }
 
@@ -280,9 +277,7 @@ void register_catalog_command(CLI::App& app) {
   c->add_option("--temperature", cone->temperature_c, "Temperature, C");
   c->add_option("--humidity", cone->humidity, "Relative humidity, 0..1")
       ->check(CLI::Range(0.0, 1.0));
-  c->add_option("--dut1", cone->dut1_s, "UT1 - UTC, s");
-  c->add_flag("--accept-dubious-year", cone->accept_dubious_year,
-              "Accept years beyond ERFA's leap-second table");
+  add_time_scale_options(*c, cone->time);
   c->add_flag("--json", cone->json, "Pretty-print the JSON array");
   c->footer(
       "Example: zenith catalog cone --ra 101.287 --dec -16.716 --radius 0.5 "

@@ -1,12 +1,13 @@
 #include "tools/zenith/cli_support.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <set>
 #include <sstream>
-
-#include "firmware/sim/sky_scene_provider.h"
 
 namespace zenith::tools {
 namespace {
@@ -14,8 +15,37 @@ namespace {
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 constexpr double kSecondsPerDay = 86400.0;
 constexpr double kUnixEpochJd = 2440587.5;
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+std::string number_text(double value, int decimals) {
+  std::array<char, 48> text{};
+  std::snprintf(text.data(), text.size(), "%.*f", decimals, value);
+  return text.data();
+}
+
+std::string day_of(const catalog::UtcInstant& utc) {
+  const auto day = catalog::calendar_day(utc);
+  return day ? iso_day(*day) : iso_from_utc(utc);
+}
 
 }  // namespace
+
+std::string iso_day(const catalog::CalendarDay& day) {
+  std::array<char, 16> text{};
+  std::snprintf(text.data(), text.size(), "%04d-%02d-%02d", day.year, day.month, day.day);
+  return text.data();
+}
+
+void add_time_scale_options(CLI::App& command, TimeScaleOptions& o) {
+  command.add_option("--tai-utc", o.tai_minus_utc_s,
+                     "TAI - UTC, whole seconds: the leap seconds, from IERS Bulletin C (default: "
+                     "ERFA's table for the date; needed with --dut1 after " +
+                         iso_day(catalog::kLastDayOfDefaultTimeScales) + ")");
+  command.add_option("--dut1", o.dut1_s,
+                     "UT1 - UTC, s, -1..1, from IERS Bulletin A (default 0; needed with "
+                     "--tai-utc after " +
+                         iso_day(catalog::kLastDayOfDefaultTimeScales) + ")");
+}
 
 void add_observing_options(CLI::App& command, ObservingOptions& o) {
   command.add_option("--utc", o.utc, "UTC of mid-exposure, ISO 8601 (default: the frame's)");
@@ -24,7 +54,7 @@ void add_observing_options(CLI::App& command, ObservingOptions& o) {
   command.add_option("--lon", o.lon_deg, "Site longitude, degrees east")
       ->check(CLI::Range(-360.0, 360.0));
   command.add_option("--height", o.height_m, "Site height above the ellipsoid, m");
-  command.add_option("--dut1", o.dut1_s, "UT1 - UTC, s");
+  add_time_scale_options(command, o.time);
   command.add_option("--pressure", o.pressure_hpa, "Air pressure, hPa (0: no refraction)");
   command.add_option("--temperature", o.temperature_c, "Air temperature, C");
   command.add_option("--humidity", o.humidity, "Relative humidity, 0..1");
@@ -32,8 +62,6 @@ void add_observing_options(CLI::App& command, ObservingOptions& o) {
                      "Base heading,pitch,roll in degrees (default 0,0,0: level, fiducial north)");
   command.add_option("--optics", o.optics_file, "Nominal optics JSON (default: the seed's)");
   command.add_option("--catalog", o.catalog_file, "On-board catalog (default: the installed)");
-  command.add_flag("--accept-dubious-year", o.accept_dubious_year,
-                   "Accept times after ERFA's leap-second table (simulations of future dates)");
 }
 
 calib::BaseAttitude parse_base_attitude(const std::string& text) {
@@ -101,7 +129,7 @@ catalog::ObservingConditions conditions_for(const ObservingOptions& o,
     }
     c.utc = *utc;
   } else if (frame != nullptr && frame->has_utc) {
-    c.utc = firmware::utc_from_unix_ns(frame->utc_mid_unix_ns);
+    c.utc = catalog::utc_from_unix_ns(frame->utc_mid_unix_ns);
   } else {
     throw CommandError(ExitStatus::kUsage,
                        "the frame has no time (a PGM, or a FITS without DATE-AVG/DATE-OBS): "
@@ -121,12 +149,106 @@ catalog::ObservingConditions conditions_for(const ObservingOptions& o,
                        "the site is unknown: give --lat and --lon (or use FITS frames with "
                        "SITELAT/SITELONG)");
   }
-  c.earth.dut1_s = o.dut1_s;
+  c.tai_minus_utc_s = o.time.tai_minus_utc_s;
+  c.dut1_s = o.time.dut1_s;
   c.weather.pressure_hpa = o.pressure_hpa;
   c.weather.temperature_c = o.temperature_c;
   c.weather.relative_humidity = o.humidity;
-  c.accept_dubious_year = o.accept_dubious_year;
+  check_conditions(c);
   return c;
+}
+
+void check_conditions(const catalog::ObservingConditions& conditions) {
+  catalog::ObservedPlaceContext context;
+  const auto initialised = context.init(conditions);
+  if (!initialised.ok()) {
+    throw CommandError(ExitStatus::kUsage, astrometry_rejection(initialised.error(), conditions));
+  }
+}
+
+std::string astrometry_rejection(catalog::AstrometryError error,
+                                 const catalog::ObservingConditions& c) {
+  using E = catalog::AstrometryError;
+  const std::string why = " (" + std::string(catalog::to_string(error)) + ")";
+  const std::string last_day = iso_day(catalog::kLastDayOfDefaultTimeScales);
+  switch (error) {
+    case E::kBadTimeString:
+    case E::kBadDate:
+      return "the frame's time " + iso_from_utc(c.utc) + " was rejected" + why +
+             ": give --utc (ISO 8601 UTC, e.g. 2011-12-14T11:53:39.343Z) or correct the frame's "
+             "DATE-AVG / DATE-OBS";
+    case E::kTimeScalesNeeded:
+      return "the frame's date " + day_of(c.utc) + " is after " + last_day +
+             ", the last day TAI - UTC and UT1 - UTC may be left to their defaults (ERFA's "
+             "leap-second table, and 0): give --tai-utc SECONDS (TAI - UTC, IERS Bulletin C) and "
+             "--dut1 SECONDS (UT1 - UTC, IERS Bulletin A)";
+    case E::kBadTaiMinusUtc:
+      return "--tai-utc " + number_text(c.tai_minus_utc_s.value_or(0.0), 3) + " was rejected" +
+             why + ": give TAI - UTC in whole seconds from IERS Bulletin C (37 s since 2017)";
+    case E::kBadDut1:
+      return "--dut1 " + number_text(c.dut1_s.value_or(0.0), 4) + " was rejected" + why +
+             ": give UT1 - UTC from IERS Bulletin A, within -1..1 s";
+    case E::kBadLatitude:
+      return "the site's latitude " + number_text(c.site.latitude_rad * kDegPerRad, 6) +
+             " deg was rejected" + why + ": give --lat or correct the frame's SITELAT";
+    case E::kBadLongitude:
+      return "the site's longitude " + number_text(c.site.east_longitude_rad * kDegPerRad, 6) +
+             " deg was rejected" + why + ": give --lon or correct the frame's SITELONG";
+    case E::kBadHeight:
+      return "the site's height " + number_text(c.site.height_m, 1) + " m was rejected" + why +
+             ": give --height (m above the ellipsoid) or correct the frame's SITEELEV";
+    case E::kBadPressure:
+      return "--pressure " + number_text(c.weather.pressure_hpa, 1) + " hPa was rejected" + why +
+             ": give 0..1200 hPa (0: no refraction)";
+    case E::kBadTemperature:
+      return "--temperature " + number_text(c.weather.temperature_c, 1) + " C was rejected" + why +
+             ": give -90..60 C";
+    case E::kBadHumidity:
+      return "--humidity " + number_text(c.weather.relative_humidity, 3) + " was rejected" + why +
+             ": give 0..1";
+    case E::kBadStar:
+      return "a catalog star was rejected" + why +
+             ": the catalog is damaged; rebuild it (zenith catalog build) and give it with "
+             "--catalog";
+    case E::kBadDirection:
+      return "the prior's boresight was rejected" + why +
+             ": check --base-attitude (the base's heading, pitch, roll)";
+    case E::kBadPolarMotion:
+    case E::kBadWavelength:
+    case E::kNotInitialised:
+      break;
+  }
+  return "the astrometry refused the frame" + why + ": an internal error, please report it";
+}
+
+std::vector<std::string> time_warnings(const catalog::ObservingConditions& c) {
+  const auto time = catalog::time_scales(c);
+  if (!time.ok()) return {};
+  const catalog::TimeScales& t = *time;
+  switch (t.warning) {
+    case catalog::TimeWarning::kNone:
+      return {};
+    case catalog::TimeWarning::kTaiMinusUtcPastTable:
+      return {"the frame's date " + iso_day(t.utc_day) +
+              " is past the years ERFA's leap-second table is trusted for: TAI - UTC is taken "
+              "as the table's last value, " +
+              number_text(t.tai_minus_utc_s, 0) +
+              " s, and a leap second announced since would be missed; give --tai-utc (IERS "
+              "Bulletin C) and --dut1 (Bulletin A)"};
+    case catalog::TimeWarning::kOperatorTimeScales:
+      return {"the frame's date " + iso_day(t.utc_day) + " is after " +
+              iso_day(catalog::kLastDayOfDefaultTimeScales) + ": TAI - UTC " +
+              number_text(t.tai_minus_utc_s, 0) + " s and UT1 - UTC " + number_text(t.dut1_s, 4) +
+              " s are --tai-utc and --dut1 alone; check them against IERS Bulletins C and A"};
+  }
+  return {};
+}
+
+void print_warnings(const std::vector<std::string>& warnings) {
+  std::set<std::string> printed;
+  for (const std::string& w : warnings) {
+    if (printed.insert(w).second) std::cerr << "zenith: warning: " << w << "\n";
+  }
 }
 
 OpenCatalog::OpenCatalog(const std::string& path) {

@@ -34,22 +34,30 @@ class CommandError : public std::runtime_error {
   ExitStatus status_;
 };
 
+// --tai-utc and --dut1: empty when not given (the astrometry's defaults).
+struct TimeScaleOptions {
+  std::optional<double> tai_minus_utc_s;
+  std::optional<double> dut1_s;
+};
+
+// Adds --tai-utc and --dut1 to `command`; the help says where an operator reads them.
+void add_time_scale_options(CLI::App& command, TimeScaleOptions& options);
+
 struct ObservingOptions {
   std::optional<std::string> utc;  // ISO 8601; else the frame's own time
   std::optional<double> lat_deg, lon_deg;
   std::optional<double> height_m;
-  double dut1_s = 0.0;
+  TimeScaleOptions time;
   double pressure_hpa = 0.0;
   double temperature_c = 15.0;
   double humidity = 0.0;
   std::string base_attitude = "0,0,0";  // heading,pitch,roll in degrees
   std::string optics_file;
   std::string catalog_file;
-  bool accept_dubious_year = false;
 };
 
-// Adds --utc, --lat, --lon, --height, --dut1, --pressure, --temperature, --humidity,
-// --base-attitude, --optics, --catalog, --accept-dubious-year to `command`.
+// Adds --utc, --lat, --lon, --height, --tai-utc, --dut1, --pressure, --temperature,
+// --humidity, --base-attitude, --optics, --catalog to `command`.
 void add_observing_options(CLI::App& command, ObservingOptions& options);
 
 // Heading, pitch, roll from "H,P,R" in degrees.
@@ -70,9 +78,28 @@ LoadedFrame load_frame(const std::string& path);
 
 // The observing conditions of a frame: the options where given, else the frame's header
 // (FITS DATE-AVG / DATE-OBS + EXPTIME/2, SITELAT/SITELONG/SITEELEV). Usage error when
-// neither gives the time or the site.
+// neither gives the time or the site, or when the astrometry refuses them
+// (astrometry_rejection).
 catalog::ObservingConditions conditions_for(const ObservingOptions& options,
                                             const hal::FrameFileInfo* frame);
+
+// Usage error (astrometry_rejection) unless the astrometry accepts `conditions`.
+void check_conditions(const catalog::ObservingConditions& conditions);
+
+// What the user reads when the astrometry refuses `conditions` with `error`: which input (with
+// its value) and what to change (the option, or the frame's FITS keyword).
+std::string astrometry_rejection(catalog::AstrometryError error,
+                                 const catalog::ObservingConditions& conditions);
+
+// The time warning of `conditions` (catalog::TimeWarning) as a sentence saying what was
+// assumed and which options settle it; none when the time scales are known.
+std::vector<std::string> time_warnings(const catalog::ObservingConditions& conditions);
+
+// Prints each warning once to stderr ("zenith: warning: ...").
+void print_warnings(const std::vector<std::string>& warnings);
+
+// "YYYY-MM-DD".
+std::string iso_day(const catalog::CalendarDay& day);
 
 // The catalog of --catalog or the default one, mapped and validated.
 class OpenCatalog {

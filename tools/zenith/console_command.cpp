@@ -311,6 +311,10 @@ constexpr Setting kSettings[] = {
     {"site", "SITE", "LAT LON HEIGHT_M: deg north, deg east, m above the ellipsoid", 3, false,
      "38.5222222 121.3944444 50"},
     {"dut1", "DUT1", "SECONDS: UT1 - UTC", 1, false, "-0.1234"},
+    {"time", "TIME",
+     "TAI_UTC_S DUT1_S: TAI - UTC in whole seconds (IERS Bulletin C) and UT1 - UTC (IERS "
+     "Bulletin A); \"\" for the default",
+     2, false, "37 -0.1234"},
     {"optics", "OPTICS", "FOCAL_MM PITCH_X_UM PITCH_Y_UM: nominal optics", 3, true,
      "--code CODE 160 8.42083 8.38646"},
     {"rate", "RATE", "HZ: attitude output rate", 1, false, "5"},

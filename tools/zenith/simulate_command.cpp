@@ -86,7 +86,8 @@ CameraTruth load_camera_truth(const std::string& path) {
 }
 
 nlohmann::json truth_json(const CameraTruth& t, const hal::sim::RenderParams& render,
-                          const std::string& utc, const calib::BaseAttitude& base,
+                          const catalog::ObservingConditions& conditions,
+                          const calib::BaseAttitude& base,
                           std::span<const firmware::SkyStarImage> stars) {
   nlohmann::json list = nlohmann::json::array();
   for (const auto& s : stars) {
@@ -100,8 +101,12 @@ nlohmann::json truth_json(const CameraTruth& t, const hal::sim::RenderParams& re
                     {"dir_ned", {s.dir_ned.x(), s.dir_ned.y(), s.dir_ned.z()}}});
   }
   const Eigen::Matrix3d& r = t.camera.r_cam_from_base;
+  const auto time = catalog::time_scales(conditions);
   return {
-      {"utc", utc},
+      {"utc", iso_from_utc(conditions.utc)},
+      {"tai_minus_utc_s", time ? time->tai_minus_utc_s : 0.0},
+      {"dut1_s", time ? time->dut1_s : 0.0},
+      {"warnings", time_warnings(conditions)},
       {"base_attitude_deg",
        {base.heading_rad * kDegPerRad, base.pitch_rad * kDegPerRad, base.roll_rad * kDegPerRad}},
       {"camera",
@@ -141,6 +146,7 @@ void run_simulate(const SimulateArgs& args) {
   CameraTruth truth = load_camera_truth(args.camera_file);
   firmware::SkyFrameSpec spec;
   spec.conditions = conditions_for(args.observing, nullptr);
+  print_warnings(time_warnings(spec.conditions));
   const calib::BaseAttitude base = parse_base_attitude(args.observing.base_attitude);
   spec.r_base_from_ned = calib::r_base_from_ned(base);
   spec.camera = truth.camera;
@@ -165,8 +171,14 @@ void run_simulate(const SimulateArgs& args) {
   }
   hal::FrameView frame;
   if (const hal::HalError e = camera.next_frame(frame, 0); e != hal::HalError::kNone) {
+    // The conditions passed conditions_for: what the astrometry can still refuse is the view.
+    const bool below_horizon = provider->last_error() == firmware::SimError::kAstrometry;
     throw CommandError(ExitStatus::kNoSolution,
-                       std::string("simulation failed: ") + to_string(provider->last_error()));
+                       std::string("simulation failed: ") + to_string(provider->last_error()) +
+                           (below_horizon ? " — the camera's boresight points below the horizon: "
+                                            "give a --base-attitude (and --camera tilts) that "
+                                            "keep it up"
+                                          : ""));
   }
   const hal::FrameSite site{*args.observing.lat_deg, *args.observing.lon_deg,
                             args.observing.height_m.value_or(0.0)};
@@ -180,8 +192,7 @@ void run_simulate(const SimulateArgs& args) {
                            "site)");
   }
   const nlohmann::json t =
-      truth_json(truth, camera.last_render_params(), iso_from_utc(spec.conditions.utc), base,
-                 provider->last_stars());
+      truth_json(truth, camera.last_render_params(), spec.conditions, base, provider->last_stars());
   if (!args.truth_file.empty()) {
     std::ofstream out(args.truth_file);
     out << t.dump(2) << "\n";

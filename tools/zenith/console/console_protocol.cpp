@@ -28,6 +28,9 @@ const std::map<std::string, std::string, std::less<>>& command_syntax() {
        "set site LAT LON HEIGHT_M (deg north -90..90, deg east -180..180, "
        "-1000..10000 m above the ellipsoid)"},
       {"SET.DUT1", "set dut1 SECONDS (UT1 - UTC, -1..1 s)"},
+      {"SET.TIME",
+       "set time TAI_UTC_S DUT1_S (TAI - UTC, whole seconds 0..100, from IERS Bulletin C; "
+       "UT1 - UTC, -1..1 s, from IERS Bulletin A; \"\" for the default)"},
       {"SET.OPTICS",
        "set optics --code CODE FOCAL_MM PITCH_X_UM PITCH_Y_UM (1..2000 mm, "
        "0.5..100 um, 0.5..100 um)"},
@@ -194,6 +197,10 @@ std::string ack_message(const DeviceLine& ack) {
     values = "site latitude " + f(2) + " deg, longitude " + f(3) + " deg, height " + f(4) + " m";
   } else if (command.ends_with(".DUT1")) {
     values = "UT1 - UTC " + f(2) + " s";
+  } else if (command.ends_with(".TIME")) {
+    values = "TAI - UTC " +
+             (f(2).empty() ? std::string("from ERFA's leap-second table") : f(2) + " s") +
+             ", UT1 - UTC " + (f(3).empty() ? std::string("0 s (default)") : f(3) + " s");
   } else if (command.ends_with(".OPTICS")) {
     values = "focal length " + f(2) + " mm, pixel pitch " + f(3) + " x " + f(4) + " um";
   } else if (command.ends_with(".RATE")) {
@@ -226,6 +233,15 @@ std::string attitude_line(const DeviceLine& att) {
     line += "  no usable frame (camera error)";
   } else {
     line += "  status " + status;
+  }
+  // The time flag (PROTOCOL.md): sent only when the time scales rest on an assumption.
+  const std::string time = f(11);
+  if (time == "1") {
+    line += "  [time: TAI - UTC from the end of ERFA's table: set time]";
+  } else if (time == "2") {
+    line += "  [time: TAI - UTC and UT1 - UTC are set time's values alone]";
+  } else if (time == "3") {
+    line += "  [time: date needs set time TAI_UTC_S DUT1_S]";
   }
   return line;
 }

@@ -28,6 +28,9 @@ h3 { font-size: 15px; margin: 16px 0 6px; }
 .verdict.valid { background: #dcfce7; border: 2px solid #16a34a; color: #14532d; }
 .verdict.invalid { background: #fee2e2; border: 2px solid #dc2626; color: #7f1d1d; }
 .verdict ul { margin: 6px 0 0; font-size: 15px; }
+.warnings { padding: 10px 18px; border-radius: 6px; margin: 12px 0; background: #fef9c3;
+            border: 2px solid #ca8a04; color: #713f12; }
+.warnings ul { margin: 6px 0 0; }
 .cards { display: flex; flex-wrap: wrap; gap: 12px; margin: 12px 0; }
 .card { flex: 1 1 160px; border: 1px solid #e5e7eb; border-radius: 6px; padding: 10px 14px; }
 .card .k { color: #6b7280; font-size: 12px; text-transform: uppercase; letter-spacing: .04em; }
@@ -72,6 +75,18 @@ std::string verdict_banner(const json& r) {
   for (const json& reason : r.value("invalid_reason_list", json::array())) {
     s += "<li>" + html_escape(reason.get<std::string>()) + "</li>";
   }
+  return s + "</ul></div>\n";
+}
+
+// The document's warnings (what the result rests on besides known inputs, e.g. the time
+// scales); nothing when there are none.
+std::string warnings_banner(const json& r) {
+  const json& warnings = r.value("warnings", json::array());
+  if (warnings.empty()) return "";
+  std::string s =
+      "<div class=\"warnings\"><b>Warnings</b> — what the result rests on besides known "
+      "inputs:<ul>";
+  for (const json& w : warnings) s += "<li>" + html_escape(w.get<std::string>()) + "</li>";
   return s + "</ul></div>\n";
 }
 
@@ -147,7 +162,7 @@ std::string render_calibration_report(const json& r, const FrameImages& images) 
   s += "<h1>Zenith calibration report</h1>\n<p class=\"sub\">Zenith-observation calibration, " +
        std::to_string(r.value("model", 0)) + "-parameter model, " +
        std::to_string(r.value("frames", 0)) + " frame(s), " + html_escape(when) + "</p>\n";
-  s += verdict_banner(r) + summary_cards(r);
+  s += verdict_banner(r) + warnings_banner(r) + summary_cards(r);
   s += "<h2>Verdict checks</h2>\n" + report::verdict_section(r);
   s += "<h2>Observation</h2>\n" + report::observation_section(r);
   s += figures(r, images);

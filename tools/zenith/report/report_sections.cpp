@@ -117,7 +117,11 @@ std::string observation_section(const json& r) {
   row("Base attitude (heading, pitch, roll)", fixed(number(b, "heading"), 4) + "°, " +
                                                   fixed(number(b, "pitch"), 4) + "°, " +
                                                   fixed(number(b, "roll"), 4) + "°");
-  row("UT1 − UTC (DUT1)", fixed(number(o, "dut1_s"), 4) + " s");
+  row("TAI − UTC (leap seconds)",
+      fixed(number(o, "tai_minus_utc_s"), 0) + " s" +
+          (o.value("tai_minus_utc_given", false) ? " (--tai-utc)" : " (ERFA's leap-second table)"));
+  row("UT1 − UTC (DUT1)", fixed(number(o, "dut1_s"), 4) + " s" +
+                              (o.value("dut1_given", false) ? " (--dut1)" : " (default)"));
   row("Nominal optics", fixed(number(opt, "focal_length_mm"), 2) + " mm, pixel " +
                             fixed(1000.0 * number(opt, "pixel_pitch_x_mm"), 4) + " × " +
                             fixed(1000.0 * number(opt, "pixel_pitch_y_mm"), 4) + " µm, " +
