@@ -23,6 +23,7 @@
 #include "calib/calibration_params.h"
 #include "catalog/lost_in_space/pattern_database.h"
 #include "firmware/pipeline/frame_pipeline.h"
+#include "tools/zenith/calibration_json.h"
 #include "tools/zenith/cli_support.h"
 #include "tools/zenith/commands.h"
 #include "tools/zenith/mapped_file.h"
@@ -206,6 +207,7 @@ bool lost_in_space_frame(const AttitudeArgs& args, const LoadedFrame& frame,
     return false;
   }
   add_attitude_json(*estimate, r);
+  r["stars_excluded"] = stars_excluded_json(stars.excluded, estimate->rejected_stars);
   return true;
 }
 
@@ -303,6 +305,7 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
       const firmware::AttitudeEstimate& a = *estimate;
       r["valid"] = true;
       add_attitude_json(a, r);
+      r["stars_excluded"] = stars_excluded_json(stars->excluded, a.rejected_stars);
       r["identification"] = firmware::to_string(stars->identified_by);
     }
     if (!args.json) {

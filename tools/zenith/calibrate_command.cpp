@@ -143,6 +143,7 @@ void run_calibrate(const CalibrateArgs& args) {
     record.conditions = frame_context.conditions;
     record.centroids.assign(pipeline->centroids().stars.begin(), pipeline->centroids().stars.end());
     record.identified = stars->stars.size();
+    record.excluded = stars->excluded;
     record.identification_rms_px = stars->identification_rms_px;
     record.log10_false_match_probability = stars->log10_false_match_probability;
     context.frames.push_back(std::move(record));

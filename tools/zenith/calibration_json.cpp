@@ -71,6 +71,7 @@ nlohmann::json frame_json(std::size_t index, const CalibrationFrameRecord& f) {
             {"height_m", c.site.height_m}}},
           {"detected", f.centroids.size()},
           {"identified", f.identified},
+          {"stars_excluded", stars_excluded_json(f.excluded, 0)},
           {"identification_rms_px", f.identification_rms_px},
           {"log10_false_match_probability", f.log10_false_match_probability},
           {"centroids", centroids}};
@@ -80,8 +81,8 @@ nlohmann::json catalog_json(const CalibrationContext& context) {
   const catalog::CatalogInfo& info = context.catalog_info;
   std::array<char, 16> crc{};
   std::snprintf(crc.data(), crc.size(), "%08x", info.payload_crc32c);
-  // Format version 1 has no build identity in its header (catalog/FORMAT.md): the payload CRC
-  // and the size identify the build.
+  // The format has no build identity in its header (catalog/FORMAT.md): the payload CRC and
+  // the size identify the build.
   return {{"path", context.catalog_path},
           {"format_version", info.version},
           {"stars", info.star_count},
@@ -176,6 +177,13 @@ nlohmann::json software_json() {
       {"version", ZENITH_VERSION}, {"git", ZENITH_GIT_DESCRIBE}, {"text", software_version_text()}};
 }
 
+nlohmann::json stars_excluded_json(const firmware::StarsExcluded& excluded, std::size_t outlier) {
+  return {{"blend", excluded.blend},
+          {"edge", excluded.edge},
+          {"saturated", excluded.saturated},
+          {"outlier", outlier}};
+}
+
 nlohmann::json calibration_json(const calib::CalibrationSolution& s, int model,
                                 const CalibrationContext& context) {
   const calib::QualityReport& q = s.quality;
@@ -192,6 +200,12 @@ nlohmann::json calibration_json(const calib::CalibrationSolution& s, int model,
   const catalog::ObservingConditions& first = context.frames.front().conditions;
   const calib::ValidityLimits& l = context.limits;
   const calib::Optics& o = context.optics;
+  firmware::StarsExcluded excluded;
+  for (const CalibrationFrameRecord& f : context.frames) {
+    excluded.blend += f.excluded.blend;
+    excluded.edge += f.excluded.edge;
+    excluded.saturated += f.excluded.saturated;
+  }
   return {
       {"valid", q.valid()},
       {"invalid_reasons", join(reasons)},
@@ -200,6 +214,7 @@ nlohmann::json calibration_json(const calib::CalibrationSolution& s, int model,
       {"frames", context.frames.size()},
       {"stars_used", q.stars_used},
       {"stars_rejected", q.stars_rejected},
+      {"stars_excluded", stars_excluded_json(excluded, q.stars_rejected)},
       {"params", params_json(s.params, model, nullptr)},
       {"param_sigma", params_json(s.params, model, &q.covariance)},
       {"theta1_deg", s.axes.theta1_rad * kDegPerRad},

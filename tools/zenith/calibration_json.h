@@ -17,6 +17,7 @@
 #include "catalog/astrometry.h"
 #include "catalog/catalog.h"
 #include "firmware/image/centroid.h"
+#include "firmware/pipeline/frame_pipeline.h"
 #include "hal/frame_file/frame_file.h"
 
 namespace zenith::tools {
@@ -28,6 +29,7 @@ struct CalibrationFrameRecord {
   catalog::ObservingConditions conditions;    // as used for its observed places
   std::vector<firmware::Centroid> centroids;  // every detection, identified or not
   std::size_t identified = 0;
+  firmware::StarsExcluded excluded;  // left out of the fit before it (flags, catalog blends)
   double identification_rms_px = 0.0;
   double log10_false_match_probability = 0.0;
 };
@@ -52,6 +54,10 @@ struct CalibrationContext {
 // The whole document for a solved calibration of `model` (6 or 14) parameters.
 nlohmann::json calibration_json(const calib::CalibrationSolution& solution, int model,
                                 const CalibrationContext& context);
+
+// {"blend", "edge", "saturated", "outlier"}: the stars left out of a fit, `outlier` the fit's
+// own outlier screen's rejections.
+nlohmann::json stars_excluded_json(const firmware::StarsExcluded& excluded, std::size_t outlier);
 
 // The parameters of `p` in the covariance order of calib::kParameterNames (a, b, c, k14..k17,
 // d, e, f, k24..k27): to read or set them by index or name.

@@ -107,14 +107,15 @@ void run_build(const BuildArgs& args) {
       {"hip_stars", report.hip_stars},
       {"with_proper_motion", report.with_proper_motion},
       {"with_parallax", report.with_parallax},
+      {"blend_stars", report.blend_stars},
       {"size_bytes", image.size()},
       {"bytes_per_star", static_cast<double>(image.size()) /
                              static_cast<double>(std::max<std::size_t>(report.stars_written, 1))}};
   if (args.json) {
     std::cout << out.dump(2) << "\n";
   } else {
-    std::cout << args.output << ": " << report.stars_written << " stars, " << image.size()
-              << " bytes\n";
+    std::cout << args.output << ": " << report.stars_written << " stars (" << report.blend_stars
+              << " flagged blend), " << image.size() << " bytes\n";
   }
 }
 

@@ -80,6 +80,13 @@ std::string summary_cards(const json& r) {
   std::string s = "<div class=\"cards\">";
   s += card("stars used / rejected", std::to_string(r.value("stars_used", 0)) + " / " +
                                          std::to_string(r.value("stars_rejected", 0)));
+  if (r.contains("stars_excluded")) {
+    const json& e = r["stars_excluded"];
+    s += card("excluded: blend / edge / saturated / outlier",
+              std::to_string(e.value("blend", 0)) + " / " + std::to_string(e.value("edge", 0)) +
+                  " / " + std::to_string(e.value("saturated", 0)) + " / " +
+                  std::to_string(e.value("outlier", 0)));
+  }
   s += card("RMS Δα / Δδ",
             fixed(rms.value("ra", 0.0), 2) + "″ / " + fixed(rms.value("dec", 0.0), 2) + "″");
   s += card("RMS radial", fixed(r.value("residual_rms_radial_px", 0.0), 3) + " px");

@@ -59,6 +59,11 @@ std::string param_unit(const std::string& name) {
 
 std::string utc_text(const std::string& iso) { return iso.empty() ? "unknown" : esc(iso); }
 
+std::string excluded_text(const json& e) {
+  return std::to_string(e.value("blend", 0)) + " / " + std::to_string(e.value("edge", 0)) + " / " +
+         std::to_string(e.value("saturated", 0));
+}
+
 }  // namespace
 
 std::string verdict_section(const json& r) {
@@ -258,7 +263,8 @@ std::string star_table_section(const json& r) {
 
 std::string frames_section(const json& r) {
   std::string s = "<table><tr>" + th("frame") + th("file") + th("size") + th("UTC (mid-exposure)") +
-                  th("exposure") + th("detected") + th("identified") + th("ident. RMS") +
+                  th("exposure") + th("detected") + th("identified") +
+                  th("excluded (blend / edge / saturated)") + th("ident. RMS") +
                   th("log<sub>10</sub> P(false match)") + "</tr>\n";
   for (const json& f : r.value("frame_details", json::array())) {
     const json& exposure = f["exposure_s"];
@@ -270,6 +276,7 @@ std::string frames_section(const json& r) {
          tl(utc_text(f.value("utc", "")) + (f.value("utc_from_header", false) ? "" : " (--utc)")) +
          td(exposure.is_number() ? fixed(exposure.get<double>(), 3) + " s" : "—") +
          td(std::to_string(f.value("detected", 0))) + td(std::to_string(f.value("identified", 0))) +
+         td(excluded_text(f.value("stars_excluded", json::object()))) +
          td(fixed(number(f, "identification_rms_px"), 3) + " px") +
          td(fixed(number(f, "log10_false_match_probability"), 1)) + "</tr>\n";
   }
