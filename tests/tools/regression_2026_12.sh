@@ -41,6 +41,9 @@ print("frame   path           status  stars  heading err  tilt err  residual RMS
 for f, h in truth.items():
     for path, suffix in (("prior", ""), ("lost-in-space", ".lis")):
         status = int(open(f"{work}/{f}{suffix}.status").read())
+        if path == "lost-in-space" and status == 3:
+            print(f"{f:7s} {path:14s} {status:6d}  (no pattern database in this tree)")
+            continue
         r = json.load(open(f"{work}/{f}{suffix}.json"))
         if r.get("valid") and "heading_deg" in r:
             dh, dt = errors(r, h)
