@@ -210,6 +210,8 @@ template <typename Pixel>
 std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::int32_t height,
                        const TileGrid& g, float k_sigma, CentroidWorkspace& ws, bool& truncated) {
   std::size_t n_runs = 0;
+  // No row has an inner pixel (and GCC 12 at -O3 then sees mask[width - 1] as out of range).
+  if (width < 3 || height < 3) return n_runs;
   std::size_t prev_begin = 0;
   std::size_t prev_end = 0;
   std::int32_t band = -1;
