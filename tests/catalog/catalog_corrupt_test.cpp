@@ -147,6 +147,10 @@ TEST(SmallCatalog, StructuralDamageBehindValidChecksumsIsRefused) {
               fmt::store_u32(im.data() + fmt::kOffStarCount, info.star_count + 1);
             }),
             CatalogError::kBadHeader);
+  // A blend bit past the last star (300 stars: the top four bits of the image's last byte).
+  const std::size_t last_byte = c.image.size() - 1;
+  EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) { im.at(last_byte) |= std::byte{0x80}; }),
+            CatalogError::kBadStar);
   // Reserved bytes must be zero, the epoch plausible.
   EXPECT_EQ(damaged_with([&](std::vector<std::byte>& im) { im[fmt::kOffReserved] = std::byte{1}; }),
             CatalogError::kBadHeader);

@@ -352,6 +352,36 @@ TEST(Centroid, FlagsSaturatedBorderAndElongatedStars) {
   EXPECT_GT(trailed->elongation, 2.0f);
 }
 
+// A resolved pair in one blob has two peaks; an isolated star of any brightness has one (no
+// false flags on 60 stars of SNR 10-1000, hot pixels on them included).
+TEST(Centroid, FlagsTwoPeakedBlobsAndNoSingleStar) {
+  RenderParams p = small_params(16, 1.0, 100.0, 21);
+  p.hot_pixel_count = 20;
+  Scene scene;
+  ASSERT_TRUE(scene.add({60.0, 60.0, 0.0, 0.0, 60000.0}));  // equal pair, 4 px apart
+  ASSERT_TRUE(scene.add({64.0, 60.0, 0.0, 0.0, 60000.0}));
+  ASSERT_TRUE(scene.add({120.0, 100.0, 0.0, 0.0, 90000.0}));  // 3:1 pair, 4.2 px diagonally
+  ASSERT_TRUE(scene.add({123.0, 103.0, 0.0, 0.0, 30000.0}));
+  Frame f;
+  render(p, scene, f);
+  CentroidResult result;
+  ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), result).ok());
+  const Centroid* equal_pair = nearest(result, 62.0, 60.0, 2.5);
+  const Centroid* unequal_pair = nearest(result, 120.75, 100.75, 2.5);
+  ASSERT_NE(equal_pair, nullptr);
+  ASSERT_NE(unequal_pair, nullptr);
+  EXPECT_TRUE(equal_pair->flags & kFlagMultiPeak);
+  EXPECT_TRUE(unequal_pair->flags & kFlagMultiPeak);
+
+  const Scene singles = random_scene(p, 60, 10.0, 1000.0, 0.3, 0.1, 5);
+  render(p, singles, f);
+  ASSERT_TRUE(find_centroids(f.view, config_for(p), workspace(), result).ok());
+  ASSERT_GE(result.stars.size(), 55u);
+  for (const Centroid& c : result.stars) {
+    EXPECT_FALSE(c.flags & kFlagMultiPeak) << c.col_px << ", " << c.row_px << " SNR " << c.snr;
+  }
+}
+
 TEST(Centroid, EightBitSaturationAtTheLargestCode) {
   const RenderParams p = small_params(8, 8.0, 10.0, 3);
   Scene scene;

@@ -32,3 +32,7 @@ set_tests_properties(tools.cli_lost_in_space PROPERTIES TIMEOUT 900)
 add_test(NAME tools.regression_2026_12
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_2026_12.sh $<TARGET_FILE:zenith>)
 set_tests_properties(tools.regression_2026_12 PROPERTIES TIMEOUT 900)
+# The independent simulator's regression frames: blends left out of the attitude fit.
+add_test(NAME tools.regression_blends
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_blends.sh $<TARGET_FILE:zenith>)
+set_tests_properties(tools.regression_blends PROPERTIES TIMEOUT 900)
