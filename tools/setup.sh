@@ -17,7 +17,7 @@ host_packages=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libcfitsio-dev umockdev libumockdev-dev
   stellarium-data
-  python3 python3-numpy python3-astropy python3-erfa
+  python3 python3-numpy python3-pil python3-astropy python3-erfa
   chromium
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib
 )

@@ -103,9 +103,15 @@ PY
 set +e
 "$zenith" attitude "$work/cloud.fits" --lost-in-space --json > "$work/cloud.json" 2>"$work/cloud.err"; s_cloud=$?
 "$zenith" attitude "$work/empty.fits" --lost-in-space > "$work/empty.txt" 2>"$work/empty.err"; s_empty=$?
-"$zenith" attitude "$work/ship.fits" >/dev/null 2>&1; s_usage=$?
-"$zenith" attitude "$work/ship.fits" --lost-in-space --patterns "$work/missing.zpat" >/dev/null 2>&1; s_unreadable=$?
+"$zenith" attitude "$work/ship.fits" >/dev/null 2>"$work/usage.err"; s_usage=$?
+"$zenith" attitude "$work/ship.fits" --lost-in-space --patterns "$work/missing.zpat" >/dev/null 2>"$work/unreadable.err"; s_unreadable=$?
 set -e
+# The messages say what was missing and what to give instead.
+echo "no --calib: $(cat "$work/usage.err")"
+echo "missing database: $(cat "$work/unreadable.err")"
+grep -qF -- "--calib" "$work/usage.err" && grep -qF -- "--lost-in-space" "$work/usage.err"
+grep -qF -- "$work/missing.zpat" "$work/unreadable.err"
+grep -qF -- "pattern database" "$work/unreadable.err" && grep -qF -- "--patterns" "$work/unreadable.err"
 echo "exit statuses: clouded $s_cloud, empty $s_empty, no --calib $s_usage, missing database $s_unreadable"
 [ "$s_cloud" -eq 4 ] && [ "$s_empty" -eq 4 ] && [ "$s_usage" -eq 2 ] && [ "$s_unreadable" -eq 3 ]
 python3 -c "

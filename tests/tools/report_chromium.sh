@@ -255,14 +255,87 @@ DBUS_SESSION_BUS_ADDRESS=disabled: timeout 60 chromium --headless --no-sandbox -
   --user-data-dir="$work/chromium-profile" --window-size=1400,12000 \
   --screenshot="$out/report.png" "file://$out/report.html" > "$work/chromium.log" 2>&1 || {
   cat "$work/chromium.log"; exit 1; }
-python3 - "$out/report.png" <<'PY'
-import struct, sys
+# What was drawn, read from the pixels (numpy and PIL: the Debian python3 of tools/setup.sh; a
+# python3 of its own, e.g. pyenv, may lack them): the verdict banner, the residual field's
+# arrows, the frames' star markers and labels. Each check fails when its section renders empty.
+py=
+for candidate in python3 /usr/bin/python3; do
+  if "$candidate" -c 'import numpy, PIL' 2>/dev/null; then py=$candidate; break; fi
+done
+[ -n "$py" ] || { echo "the screenshot check needs python3-numpy and python3-pil (tools/setup.sh)"; exit 1; }
+"$py" - "$out/report.png" "$work/result.json" "$out/report.html" <<'PY'
+import json, math, re, struct, sys
+import numpy as np
+from PIL import Image
 png = open(sys.argv[1], "rb").read()
 assert png[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
 width, height = struct.unpack(">II", png[16:24])
 assert (width, height) == (1400, 12000), (width, height)
-# A blank or error page compresses to a few kB; the frames, plots and tables to megabytes.
-assert len(png) > 500_000, len(png)
-print(f"screenshot: {sys.argv[1]} {width}x{height}, {len(png)} bytes")
+result = json.load(open(sys.argv[2]))
+img = np.asarray(Image.open(sys.argv[1]).convert("RGB")).astype(np.int32)
+
+def colour(hex_rgb):
+    return np.array([int(hex_rgb[i:i + 2], 16) for i in (1, 3, 5)])
+def near(hex_rgb, tol, region=img):  # pixels within `tol` of a colour (antialiased edges)
+    return np.abs(region - colour(hex_rgb)).max(axis=2) <= tol
+def bands(mask, min_count, gap=1):  # (first, last) row of each run of rows with >= min_count
+    # pixels; runs less than `gap` rows apart are one (grid lines and arrows cross a plot box)
+    rows = np.flatnonzero(mask.sum(axis=1) >= min_count)
+    if rows.size == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(rows) > gap)
+    return list(zip(np.r_[rows[0], rows[cuts + 1]], np.r_[rows[cuts], rows[-1]]))
+def box(mask, band):  # the columns of a band's pixels
+    cols = np.flatnonzero(mask[band[0]:band[1] + 1].any(axis=0))
+    return band[0], band[1] + 1, cols[0], cols[-1] + 1
+
+# The verdict banner (.verdict.valid, #dcfce7, near the top) with its text (#14532d) in it.
+banner = bands(near("#dcfce7", 0), 500)
+assert banner and banner[0][0] < 1500 and banner[0][1] - banner[0][0] >= 30, banner
+t, b, l, r = box(near("#dcfce7", 0), banner[0])
+banner_text = int(near("#14532d", 40, img[t:b, l:r]).sum())
+print(f"verdict banner: rows {t}-{b}, columns {l}-{r}, {banner_text} text pixels")
+assert banner_text > 300, banner_text
+
+# The residual field: the first plot box (#f8fafc, the figure scaled to 940 px); inside it one dot
+# (r 2.5) and one arrow (residual x magnification long, 1.4 wide) per identified star, coloured by
+# frame (saturated colours, unlike the grey axes). The ink must exceed what the dots alone give
+# by at least half of the arrows' drawn area (arrows cross and overlap).
+plots = bands(near("#f8fafc", 0), 700, gap=20)
+assert plots, "no residual field plot box"
+t, b, l, r = box(near("#f8fafc", 0), plots[0])
+scale = (r - l) / 768.0  # screenshot px per image px of the plot
+inside = img[t:b, l:r]
+ink = int(((inside.max(axis=2) - inside.min(axis=2)) > 60).sum())
+stars = result["stars"]
+html = open(sys.argv[3], encoding="utf-8").read()
+magnification = float(re.search(r"magnified ×([0-9]+)", html).group(1))
+dots = len(stars) * math.pi * (2.5 * scale) ** 2
+arrows = sum(math.hypot(s["res_x_px"], s["res_y_px"]) for s in stars) * magnification * 1.4 * scale ** 2
+print(f"residual field: rows {t}-{b}, columns {l}-{r}; {ink} coloured pixels for {len(stars)} "
+      f"stars (dots {dots:.0f}, arrows {arrows:.0f} px of area)")
+assert ink > dots + 0.5 * arrows, (ink, dots, arrows)
+
+# The frames (between the residual field and the plot boxes of Figures 9-10): a gold circle
+# (r 9, 1.3 wide) per detection, and per identified star a green circle (r 13), an arrow and its
+# catalog id (font 12), all scaled to the frame's column of the grid. Counted by hue, so that
+# antialiased edges on the dark sky count too: gold is red > green > blue, green is green above
+# both. The circles' own ink (perimeter x width) is the lower bound of each: no markers, no ink.
+assert len(plots) >= 3, ("the residual field and Figures 9-10 plot boxes", plots)
+section = img[plots[0][1] + 1:plots[1][0]].astype(np.int32)
+red, grn, blu = section[..., 0], section[..., 1], section[..., 2]
+gold = int(((red - blu > 100) & (grn - blu > 60) & (red >= grn)).sum())
+green = int(((grn - red > 60) & (grn - blu > 30)).sum())
+frames = result["frame_details"]
+detected = sum(len(f["centroids"]) for f in frames)
+# The residual field is 940 px wide (figure.wide), a frame one of two grid columns of the
+# 1176 px page body, 18 px apart: 579 px for the same 860 viewBox units.
+frame_scale = scale * (1176 - 18) / 2 / 940
+gold_circles = detected * 2 * math.pi * 9 * 1.3 * frame_scale ** 2
+green_circles = len(stars) * 2 * math.pi * 13 * 1.3 * frame_scale ** 2
+print(f"frames: {gold} gold pixels for {detected} detections (circles {gold_circles:.0f}), "
+      f"{green} green for {len(stars)} identified (circles {green_circles:.0f})")
+assert gold > 0.5 * gold_circles, (gold, gold_circles)
+assert green > green_circles, (green, green_circles)
 PY
 echo "report in chromium ok"
