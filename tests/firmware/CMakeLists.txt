@@ -32,7 +32,10 @@ if(TARGET zenithd AND TARGET zenith_catalog_default)
   zenith_add_test_binary(daemon_heap_tests SOURCES daemon_heap_check.cpp LIBS zenith_firmware
     zenith_hal_serial_termios zenith_hal_flash_file zenith_hal_clock_monotonic
     zenith_test_heap_counter)
-  target_compile_definitions(daemon_heap_tests PRIVATE ZENITH_CATALOG_FILE="${zenith_catalog_file}")
+  # daemon_test_support.h (included for the scene) names zenithd and the emulator.
+  string(REPLACE ";" "|" zenithd_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+  target_compile_definitions(daemon_heap_tests PRIVATE ZENITH_CATALOG_FILE="${zenith_catalog_file}"
+    ZENITHD_PATH="$<TARGET_FILE:zenithd>" ZENITHD_EMULATOR="${zenithd_emulator}")
   add_dependencies(daemon_heap_tests zenith_catalog_default)
 endif()
 # Zero allocations per frame of the zenithd program itself: a simulated run of N and of 2N

@@ -49,7 +49,7 @@ TEST(CatalogCommand, InfoDescribesTheDefaultCatalog) {
   const CliRun run = zenith("catalog info --json");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto info = nlohmann::json::parse(run.output);
-  EXPECT_EQ(info["version"], 1);
+  EXPECT_EQ(info["version"], 2);  // format version 2: the blend flags (catalog/FORMAT.md)
   EXPECT_EQ(info["mag_limit"], 10.5);
   EXPECT_EQ(info["epoch_jyear"], 2000.0);
   EXPECT_GT(info["stars"].get<int>(), 580000);
