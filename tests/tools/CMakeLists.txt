@@ -28,11 +28,8 @@ add_test(NAME tools.cli_lost_in_space
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_lost_in_space.sh $<TARGET_FILE:zenith>)
 set_tests_properties(tools.cli_lost_in_space PROPERTIES TIMEOUT 900)
 # The independent simulator's regression frames (tests/data/regression-2026-12): the consistency
-# gate refuses false9's false identification (or it is answered correctly); errors printed.
+# gate refuses false9's false identification (or it is answered correctly), blends leave blend0
+# and blend2 within 30" of the truth heading; errors printed.
 add_test(NAME tools.regression_2026_12
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_2026_12.sh $<TARGET_FILE:zenith>)
 set_tests_properties(tools.regression_2026_12 PROPERTIES TIMEOUT 900)
-# The independent simulator's regression frames: blends left out of the attitude fit.
-add_test(NAME tools.regression_blends
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_blends.sh $<TARGET_FILE:zenith>)
-set_tests_properties(tools.regression_blends PROPERTIES TIMEOUT 900)
