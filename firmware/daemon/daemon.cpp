@@ -469,8 +469,9 @@ void Daemon::send_calibration_get() {
 // ---------------------------------------------------------------------------- frames
 
 void Daemon::camera_failed(hal::HalError error) {
-  // No frame, no exposure: the last frame's INS attitudes and rate are not this moment's.
-  frame_ins_.reset();
+  // No frame, no exposure: the last frame's INS attitudes, rate, exposure and streaks are not
+  // this moment's.
+  forget_last_frame();
   ++counters_.camera_errors;
   ++consecutive_camera_errors_;
   if (error == hal::HalError::kFrameDropped) ++counters_.dropped_frames;
@@ -489,11 +490,15 @@ void Daemon::camera_failed(hal::HalError error) {
   }
 }
 
-void Daemon::process_frame(const hal::FrameView& frame) {
-  // Set again by ins_for_frame; a frame refused before it (no time) has no INS of its own.
+void Daemon::forget_last_frame() {
   frame_ins_.reset();
   frame_exposure_us_ = 0;
   stars_.motion = {};
+}
+
+void Daemon::process_frame(const hal::FrameView& frame) {
+  // Set again by ins_for_frame; a frame refused before it (no time) has no INS of its own.
+  forget_last_frame();
   ++counters_.frames;
   counters_.dropped_frames += frame.dropped_before;
   consecutive_camera_errors_ = 0;

@@ -172,6 +172,8 @@ class Daemon {
       const Result<catalog::TimeScales, catalog::AstrometryError>& time);
   void log_time_change(const Result<catalog::TimeScales, catalog::AstrometryError>& time);
   void camera_failed(hal::HalError error);
+  // Clears what the last frame left for $PZEN,INS and the calibration (INS, exposure, motion).
+  void forget_last_frame();
   void process_frame(const hal::FrameView& frame);
   void feed_calibration(std::int64_t utc_unix_ns, double utc_seconds_of_day);
   void log_calibration_skip(const char* why);

@@ -83,6 +83,9 @@ constexpr float kMotionThresholdSigma = 8.0f;  // bright stars for the gyro-free
 constexpr double kMinElongation = 1.5;
 constexpr double kMinMotionLengthPx = 3.0;
 constexpr std::size_t kMinMotionStars = 2;
+// Mean resultant length of the elongated stars' doubled axis angles: 1 when all agree; 0.8 is
+// within about +-18 deg of each other (a curved streak across the frame turns by less).
+constexpr double kMinDirectionAgreement = 0.8;
 
 struct Pixels {
   const std::byte* data = nullptr;
@@ -977,6 +980,7 @@ Status<StreakError> estimate_streak_motion(const hal::FrameView& frame, double e
   }
   struct Blob {
     double sum = 0.0, length_px = 0.0, angle2_c = 0.0, angle2_s = 0.0;
+    bool elongated = false;
   };
   std::array<Blob, kMotionStars> best{};
   std::size_t best_count = 0;
@@ -1024,10 +1028,11 @@ Status<StreakError> estimate_streak_motion(const hal::FrameView& frame, double e
       const double major = half_trace + root, minor = std::max(half_trace - root, 1e-9);
       // A uniform streak of length L adds L^2 / 12 along it; binned px to px: x 2.
       const double length_px = kStreakBin * std::sqrt(12.0 * std::max(0.0, major - minor));
-      if (std::sqrt(major / minor) < kMinElongation || length_px < kMinMotionLengthPx) continue;
+      const bool elongated =
+          std::sqrt(major / minor) >= kMinElongation && length_px >= kMinMotionLengthPx;
       const double angle2 = std::atan2(2.0 * cr, cc - rr);  // twice the major axis angle
-      const Blob blob{m0, length_px, std::cos(angle2), std::sin(angle2)};
-      // Keep the brightest kMotionStars (insertion into a sorted list).
+      const Blob blob{m0, length_px, std::cos(angle2), std::sin(angle2), elongated};
+      // Keep the brightest kMotionStars, round or not (insertion into a sorted list).
       std::size_t pos = best_count;
       while (pos > 0 && best[pos - 1].sum < blob.sum) --pos;
       if (pos >= kMotionStars) continue;
@@ -1037,16 +1042,28 @@ Status<StreakError> estimate_streak_motion(const hal::FrameView& frame, double e
       best_count = std::min(best_count + 1, kMotionStars);
     }
   }
-  if (best_count < kMinMotionStars) return StreakError::kNoStreaks;
+  // A streaked frame streaks every star the same way; a frame of round stars has a few elongated
+  // blobs too (blends, a star beside a hot pixel), each its own way. Motion needs most of the
+  // brightest stars elongated and their directions to agree: before this rule, two blends on a
+  // still frame were taken for a 4-8 px streak, and the streak search then measured round stars
+  // as streaks (a level factory calibration with the gyro-free search: 39 stars, 8.1" residual
+  // RMS, against 56 stars and 1.0").
   std::array<double, kMotionStars> lengths{};
+  std::size_t elongated_count = 0;
   double c2 = 0.0, s2 = 0.0;
   for (std::size_t k = 0; k < best_count; ++k) {
-    lengths[k] = best[k].length_px;
+    if (!best[k].elongated) continue;
+    lengths[elongated_count++] = best[k].length_px;
     c2 += best[k].angle2_c;
     s2 += best[k].angle2_s;
   }
-  std::nth_element(lengths.begin(), lengths.begin() + best_count / 2, lengths.begin() + best_count);
-  const double length = lengths[best_count / 2];
+  if (elongated_count < kMinMotionStars || 2 * elongated_count <= best_count ||
+      std::hypot(c2, s2) < kMinDirectionAgreement * static_cast<double>(elongated_count)) {
+    return StreakError::kNoStreaks;
+  }
+  std::nth_element(lengths.begin(), lengths.begin() + elongated_count / 2,
+                   lengths.begin() + elongated_count);
+  const double length = lengths[elongated_count / 2];
   const double angle = 0.5 * std::atan2(s2, c2);
   Eigen::Vector2d u(std::cos(angle), std::sin(angle));
   if (u.x() < 0.0 || (u.x() == 0.0 && u.y() < 0.0)) u = -u;

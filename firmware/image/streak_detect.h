@@ -186,8 +186,9 @@ struct StreakWorkspace {
 // brightest elongated stars (second moments, median over up to kMotionStars of them), as a
 // constant rate about the camera's x and y axes (rotation about the boresight, which barely
 // streaks a 2 deg field, is taken as 0). The sign of the rate is not observable from one frame
-// (a uniform streak is symmetric); the positive-x-first one is returned. kNoStreaks when no bright
-// star is elongated (the frame is not streaked, or is empty).
+// (a uniform streak is symmetric); the positive-x-first one is returned. kNoStreaks unless most of
+// the brightest kMotionStars stars are elongated and agree in direction (the frame is not
+// streaked, or is empty: a few blends on a still frame are no motion).
 inline constexpr std::size_t kMotionStars = 16;
 [[nodiscard]] Status<StreakError> estimate_streak_motion(const hal::FrameView& frame,
                                                          double exposure_s, double focal_x_px,

@@ -112,27 +112,12 @@ class DefectCamera final : public hal::Camera {
 class DaemonDarkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    image_ = read_catalog_image();
-    auto opened = catalog::CatalogView::open(image_);
-    ASSERT_TRUE(opened.ok());
-    catalog_ = *opened;
-    flash_path_ = (std::filesystem::temp_directory_path() /
-                   ("daemon_dark_test_" + std::to_string(::getpid()) + ".flash"))
-                      .string();
-    std::filesystem::remove(flash_path_);
-    ASSERT_EQ(flash_.open(flash_path_.c_str(), 512 * 1024, 64 * 1024), hal::HalError::kNone);
-    store::CalibrationStore store(flash_);
-    ASSERT_TRUE(store.mount().ok());
-    const std::array<std::byte, 16> salt{};
-    ASSERT_TRUE(store.save_maintenance_key(protocol::make_maintenance_key("abcd", salt)).ok());
+    store_maintenance_code(flash_.flash(), "abcd");
     std::string_view bad;
     ASSERT_TRUE(parse_sim_spec(sim_camera(kSeedUtc, 0, 1.0, 7, "hot=0").substr(4), spec_, bad).ok())
         << bad;
   }
-  void TearDown() override {
-    daemon_.reset();
-    std::filesystem::remove(flash_path_);
-  }
+  void TearDown() override { daemon_.reset(); }
 
   void send(const std::string& text) { serial_.send(text); }
   std::string output() { return serial_.output(); }
@@ -141,7 +126,8 @@ class DaemonDarkTest : public ::testing::Test {
     daemon_.reset();
     scene_ = std::make_unique<SkySceneProvider>(catalog_, spec_.sky);
     camera_ = std::make_unique<DefectCamera>(spec_.camera, *scene_, defects);
-    daemon_ = std::make_unique<Daemon>(catalog_, *camera_, serial_.port(), flash_, clock_, config_);
+    daemon_ = std::make_unique<Daemon>(catalog_, *camera_, serial_.port(), flash_.flash(), clock_,
+                                       config_);
     ASSERT_TRUE(daemon_->start().ok());
   }
   // One step; the ATT angles (heading, pitch, roll, sigma heading) of its frame.
@@ -165,11 +151,10 @@ class DaemonDarkTest : public ::testing::Test {
     return n;
   }
 
-  std::vector<std::byte> image_;
-  catalog::CatalogView catalog_;
+  DefaultCatalog default_catalog_;
+  const catalog::CatalogView& catalog_ = default_catalog_.view();
   PipeSerial serial_;
-  std::string flash_path_;
-  hal::FileFlash flash_;
+  TempFileFlash flash_{"daemon_dark_test"};
   hal::MonotonicClock clock_;
   DaemonConfig config_;
   SimSpec spec_;
@@ -305,15 +290,8 @@ TEST_F(DaemonDarkTest, TheTakenMapRemovesEveryWarmPixelAndKeepsTheAttitude) {
 
 TEST_F(DaemonDarkTest, AFlashWithoutTheDarkPairRefusesTheTake) {
   // Six blocks: the calibration store's, none for the dark map.
-  ASSERT_EQ(flash_.close(), hal::HalError::kNone);
-  std::filesystem::remove(flash_path_);
-  ASSERT_EQ(flash_.open(flash_path_.c_str(), 6 * 64 * 1024, 64 * 1024), hal::HalError::kNone);
-  {
-    store::CalibrationStore store(flash_);
-    ASSERT_TRUE(store.mount().ok());
-    const std::array<std::byte, 16> salt{};
-    ASSERT_TRUE(store.save_maintenance_key(protocol::make_maintenance_key("abcd", salt)).ok());
-  }
+  flash_.reset(6 * 64 * 1024);
+  store_maintenance_code(flash_.flash(), "abcd");
   start_daemon({});
   camera_->capped = true;
   send(nmea("PZEN,UNLOCK,abcd") + nmea("PZEN,DARK,TAKE,3") + nmea("PZEN,DARK,STATUS"));

@@ -169,23 +169,13 @@ class FailingCamera final : public hal::Camera {
 class DaemonTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    image_ = read_catalog_image();
-    auto opened = catalog::CatalogView::open(image_);
-    ASSERT_TRUE(opened.ok());
-    catalog_ = *opened;
     ASSERT_EQ(::pipe(input_), 0);
     ASSERT_EQ(::pipe(output_), 0);
     ASSERT_EQ(::fcntl(output_[0], F_SETFL, O_NONBLOCK), 0);
     serial_ = std::make_unique<hal::StdioSerialPort>(input_[0], output_[1]);
-    flash_path_ = (std::filesystem::temp_directory_path() /
-                   ("daemon_test_" + std::to_string(::getpid()) + ".flash"))
-                      .string();
-    std::filesystem::remove(flash_path_);
-    ASSERT_EQ(flash_.open(flash_path_.c_str(), 512 * 1024, 64 * 1024), hal::HalError::kNone);
   }
   void TearDown() override {
     for (int fd : {input_[0], input_[1], output_[0], output_[1]}) ::close(fd);
-    std::filesystem::remove(flash_path_);
   }
 
   void send(const std::string& text) {
@@ -206,18 +196,14 @@ class DaemonTest : public ::testing::Test {
     ASSERT_TRUE(parse_sim_spec(options, spec, bad).ok()) << bad;
     scene_ = std::make_unique<SkySceneProvider>(catalog_, spec.sky);
     camera_ = std::make_unique<hal::sim::SimCamera>(spec.camera, *scene_);
-    daemon_ = std::make_unique<Daemon>(catalog_, *camera_, *serial_, flash_, clock_, config_);
+    daemon_ =
+        std::make_unique<Daemon>(catalog_, *camera_, *serial_, flash_.flash(), clock_, config_);
     ASSERT_TRUE(daemon_->start().ok());
   }
   // A one-frame, six-parameter factory calibration of the level base on the simulated sky
   // (maintenance code "abcd" stored first); the fields of its $PZEN,CAL,DONE, or none.
   std::vector<std::string> calibrate_factory_on_one_frame() {
-    {
-      store::CalibrationStore store(flash_);
-      EXPECT_TRUE(store.mount().ok());
-      const std::array<std::byte, 16> salt{};
-      EXPECT_TRUE(store.save_maintenance_key(protocol::make_maintenance_key("abcd", salt)).ok());
-    }
+    store_maintenance_code(flash_.flash(), "abcd");
     make_sim_daemon(sim_options(kSeedUtc, 0, 60.0));
     if (!daemon_) return {};
     send(site_commands() + nmea("PZEN,UNLOCK,abcd") + nmea("PZEN,CAL,FACTORY,6,1,0"));
@@ -232,13 +218,12 @@ class DaemonTest : public ::testing::Test {
     return sim_camera(utc, frames, interval_s, 7, extra).substr(4);
   }
 
-  std::vector<std::byte> image_;
-  catalog::CatalogView catalog_;
+  DefaultCatalog default_catalog_;
+  const catalog::CatalogView& catalog_ = default_catalog_.view();
   int input_[2] = {-1, -1};
   int output_[2] = {-1, -1};
   std::unique_ptr<hal::StdioSerialPort> serial_;
-  std::string flash_path_;
-  hal::FileFlash flash_;
+  TempFileFlash flash_{"daemon_test"};
   hal::MonotonicClock clock_;
   DaemonConfig config_;
   std::unique_ptr<SkySceneProvider> scene_;
@@ -251,7 +236,8 @@ TEST_F(DaemonTest, RepeatedCameraErrorsRestartTheCameraAndReportFaults) {
   config_.camera_timeout_ms = 1;
   config_.restart_camera_after_errors = 3;
   // On the heap: the daemon holds the frame pipeline's fixed workspaces (several MB).
-  auto owned = std::make_unique<Daemon>(catalog_, camera, *serial_, flash_, clock_, config_);
+  auto owned =
+      std::make_unique<Daemon>(catalog_, camera, *serial_, flash_.flash(), clock_, config_);
   Daemon& daemon = *owned;
   ASSERT_TRUE(daemon.start().ok());
   for (int i = 0; i < 3; ++i) EXPECT_EQ(daemon.step(), StepOutcome::kContinue);
@@ -274,7 +260,8 @@ TEST_F(DaemonTest, ACameraThatCannotRestartEndsTheLoop) {
   config_.restart_camera_after_errors = 1;
   config_.max_failed_restarts = 3;
   // On the heap: the daemon holds the frame pipeline's fixed workspaces (several MB).
-  auto owned = std::make_unique<Daemon>(catalog_, camera, *serial_, flash_, clock_, config_);
+  auto owned =
+      std::make_unique<Daemon>(catalog_, camera, *serial_, flash_.flash(), clock_, config_);
   Daemon& daemon = *owned;
   ASSERT_TRUE(daemon.start().ok());
   EXPECT_EQ(daemon.step(), StepOutcome::kContinue);  // error: fault
@@ -335,7 +322,7 @@ TEST_F(DaemonTest, AnInvalidSelfCalibrationKeepsTheStoredFactoryCalibration) {
   EXPECT_EQ(done[0][3], "0");
   EXPECT_NE(done[0].back().find("rotation"), std::string::npos) << out;
   EXPECT_EQ(daemon_->calibration(), factory);
-  const auto stored = stored_calibration(flash_path_);
+  const auto stored = stored_calibration(flash_.path());
   ASSERT_TRUE(stored.has_value());
   EXPECT_EQ(stored->origin, store::CalibrationOrigin::kFactory);
   EXPECT_EQ(stored->params, factory);
@@ -380,7 +367,7 @@ TEST_F(DaemonTest, CalGetReportsTheResidualRmsOfCalDone) {
   const std::vector<std::string> done = calibrate_factory_on_one_frame();
   ASSERT_GE(done.size(), 7u);
   ASSERT_EQ(done[3], "1");
-  const auto stored = stored_calibration(flash_path_);
+  const auto stored = stored_calibration(flash_.path());
   ASSERT_TRUE(stored.has_value());
   ASSERT_TRUE(stored->params.axis_rms.has_value());
 
@@ -414,7 +401,7 @@ TEST_F(DaemonTest, CalGetReportsTheResidualRmsOfCalDone) {
 TEST_F(DaemonTest, AVersionOneRecordLoadsAndCalGetLeavesItsMissingFieldsEmpty) {
   const std::vector<std::byte> v1 = calib::testing::version_one_record();
   {
-    store::CalibrationStore store(flash_);
+    store::CalibrationStore store(flash_.flash());
     ASSERT_TRUE(store.mount().ok());
     ASSERT_TRUE(store.save_factory(v1).ok());
   }

@@ -1,6 +1,6 @@
 // Helpers of the daemon tests: NMEA input lines with their checksums, the seed's site and truth
 // camera as a `sim:` camera spec, parsing of the daemon's $PZEN output, the calibration a
-// flash file holds, and a serial line of two pipes.
+// flash file holds, a fresh flash file with the maintenance code, and a serial line of two pipes.
 #pragma once
 
 #include <fcntl.h>
@@ -9,16 +9,20 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "calib/calibration_params.h"
 #include "calib/projection.h"
+#include "catalog/catalog.h"
 #include "firmware/protocol/nmea.h"
+#include "firmware/protocol/sha256.h"
 #include "firmware/sim/truth_camera.h"
 #include "firmware/store/calibration_store.h"
 #include "hal/flash/file/file_flash.h"
@@ -60,6 +64,44 @@ class PipeSerial {
   int output_[2] = {-1, -1};
   std::unique_ptr<hal::StdioSerialPort> port_;
 };
+
+// A fresh file flash in the temp folder (`name` and the process id), removed when the test ends.
+class TempFileFlash {
+ public:
+  explicit TempFileFlash(const std::string& name)
+      : path_((std::filesystem::temp_directory_path() /
+               (name + "_" + std::to_string(::getpid()) + ".flash"))
+                  .string()) {
+    reset();
+  }
+  ~TempFileFlash() {
+    flash_.close();
+    std::filesystem::remove(path_);
+  }
+  TempFileFlash(const TempFileFlash&) = delete;
+  TempFileFlash& operator=(const TempFileFlash&) = delete;
+
+  // Erased again, as a new file of `size_bytes` in 64 KiB blocks.
+  void reset(std::size_t size_bytes = 512 * 1024) {
+    flash_.close();
+    std::filesystem::remove(path_);
+    EXPECT_EQ(flash_.open(path_.c_str(), size_bytes, 64 * 1024), hal::HalError::kNone) << path_;
+  }
+  hal::FileFlash& flash() { return flash_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  hal::FileFlash flash_;
+};
+
+// The maintenance code UNLOCK checks, stored as the factory does (all-zero salt).
+inline void store_maintenance_code(hal::Flash& flash, std::string_view code) {
+  store::CalibrationStore store(flash);
+  ASSERT_TRUE(store.mount().ok());
+  const std::array<std::byte, 16> salt{};
+  ASSERT_TRUE(store.save_maintenance_key(protocol::make_maintenance_key(code, salt)).ok());
+}
 
 // "$BODY*hh\r\n" for BODY = "PZEN,UNLOCK,1234" etc.
 inline std::string nmea(const std::string& body) {
@@ -171,6 +213,23 @@ inline std::vector<std::byte> read_catalog_image() {
   const auto* bytes = reinterpret_cast<const std::byte*>(text.data());
   return {bytes, bytes + text.size()};
 }
+
+// The default catalog, opened: its bytes and the view of them (which points into them).
+class DefaultCatalog {
+ public:
+  DefaultCatalog() : image_(read_catalog_image()) {
+    const auto opened = catalog::CatalogView::open(image_);
+    EXPECT_TRUE(opened.ok()) << ZENITH_CATALOG_FILE;
+    if (opened.ok()) view_ = *opened;
+  }
+  DefaultCatalog(const DefaultCatalog&) = delete;
+  DefaultCatalog& operator=(const DefaultCatalog&) = delete;
+  const catalog::CatalogView& view() const { return view_; }
+
+ private:
+  std::vector<std::byte> image_;
+  catalog::CatalogView view_;
+};
 
 // The active calibration of a file flash, and who made it.
 struct StoredCalibration {

@@ -67,10 +67,6 @@ std::string site_and_time() { return nmea("PZEN,SET,SITE,-33.9,18.4,10"); }
 class LostInSpaceDaemon : public ::testing::Test {
  protected:
   void SetUp() override {
-    image_ = read_catalog_image();
-    auto opened = catalog::CatalogView::open(image_);
-    ASSERT_TRUE(opened.ok());
-    catalog_ = *opened;
     const auto patterns = catalog::PatternDatabaseView::open(patterns_file_.bytes());
     ASSERT_TRUE(patterns.ok()) << ZENITH_PATTERN_FILE;
     patterns_ = *patterns;
@@ -78,16 +74,10 @@ class LostInSpaceDaemon : public ::testing::Test {
     ASSERT_EQ(::pipe(output_), 0);
     ASSERT_EQ(::fcntl(output_[0], F_SETFL, O_NONBLOCK), 0);
     serial_ = std::make_unique<hal::StdioSerialPort>(input_[0], output_[1]);
-    flash_path_ = (std::filesystem::temp_directory_path() /
-                   ("lost_in_space_daemon_" + std::to_string(::getpid()) + ".flash"))
-                      .string();
-    std::filesystem::remove(flash_path_);
-    ASSERT_EQ(flash_.open(flash_path_.c_str(), 512 * 1024, 64 * 1024), hal::HalError::kNone);
   }
   void TearDown() override {
     if (daemon_) daemon_->stop();
     for (int fd : {input_[0], input_[1], output_[0], output_[1]}) ::close(fd);
-    std::filesystem::remove(flash_path_);
   }
 
   // The daemon on the sky `options`, with the pattern database or without; `input` is on the
@@ -99,8 +89,8 @@ class LostInSpaceDaemon : public ::testing::Test {
     EXPECT_TRUE(parse_sim_spec(options, spec, bad).ok()) << bad;
     scene_ = std::make_unique<SkySceneProvider>(catalog_, spec.sky);
     camera_ = std::make_unique<hal::sim::SimCamera>(spec.camera, *scene_);
-    daemon_ = std::make_unique<Daemon>(catalog_, *camera_, *serial_, flash_, clock_, DaemonConfig{},
-                                       with_patterns ? &patterns_ : nullptr);
+    daemon_ = std::make_unique<Daemon>(catalog_, *camera_, *serial_, flash_.flash(), clock_,
+                                       DaemonConfig{}, with_patterns ? &patterns_ : nullptr);
     EXPECT_TRUE(daemon_->start().ok());
     EXPECT_EQ(::write(input_[1], input.data(), input.size()), static_cast<ssize_t>(input.size()));
     std::string out;
@@ -121,15 +111,14 @@ class LostInSpaceDaemon : public ::testing::Test {
     return lines_with(out, "$PZEN,ATT");
   }
 
-  std::vector<std::byte> image_;
-  catalog::CatalogView catalog_;
+  DefaultCatalog default_catalog_;
+  const catalog::CatalogView& catalog_ = default_catalog_.view();
   Mapping patterns_file_{ZENITH_PATTERN_FILE};
   catalog::PatternDatabaseView patterns_;
   int input_[2] = {-1, -1};
   int output_[2] = {-1, -1};
   std::unique_ptr<hal::StdioSerialPort> serial_;
-  std::string flash_path_;
-  hal::FileFlash flash_;
+  TempFileFlash flash_{"lost_in_space_daemon"};
   hal::MonotonicClock clock_;
   std::unique_ptr<SkySceneProvider> scene_;
   std::unique_ptr<hal::Camera> camera_;
