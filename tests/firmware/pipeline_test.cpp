@@ -282,6 +282,61 @@ TEST_F(PipelineTest, CalibratesFromFourZenithFramesAndGivesTheTiltedBaseAttitude
   EXPECT_LT(dt, pl.tilt_rad);
 }
 
+// Another camera by configuration: a 25 mm lens on the seed's 768 x 576 sensor (70"/px, a
+// 15 x 11 deg field). Its first frame is identified around a prior 0.3 deg off, the next ones
+// by tracking the previous attitude, every match is the star the simulator put there, and the
+// attitude (nominal mounting, no distortion) is the truth's within 3 sigma.
+TEST_F(PipelineTest, IdentifiesAndTracksTheFramesOfAnotherCamera) {
+  calib::Optics optics;
+  optics.focal_length_mm = 25.0;
+  SkyFrameSpec spec = seed_spec();
+  spec.camera = TruthCamera{};
+  spec.camera.focal_length_x_px = optics.focal_length_x_px();
+  spec.camera.focal_length_y_px = optics.focal_length_y_px();
+  spec.mag_limit = 8.5;
+  auto provider = std::make_unique<SkySceneProvider>(catalog_, spec);
+  hal::sim::SimCameraConfig config;
+  config.render = render_params(3);
+  config.start_utc_unix_ns = start_unix_ns_;
+  config.frame_interval_ns = 20'000'000'000;
+  config.frame_count = 3;
+  hal::sim::SimCamera camera(config, *provider);
+  ASSERT_EQ(camera.start(), hal::HalError::kNone);
+  PipelineConfig pipeline_config;
+  pipeline_config.optics = optics;
+  auto pipeline = std::make_unique<FramePipeline>(catalog_, pipeline_config);
+  calib::CalibrationParams nominal;
+  nominal.optics = optics;
+  const Eigen::Matrix3d prior =
+      Eigen::AngleAxisd(0.3 * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const IdentifiedBy expected[] = {IdentifiedBy::kPrior, IdentifiedBy::kTracking,
+                                   IdentifiedBy::kTracking};
+  for (const IdentifiedBy how : expected) {
+    hal::FrameView frame;
+    ASSERT_EQ(camera.next_frame(frame, 0), hal::HalError::kNone);
+    FrameContext context;
+    context.conditions = spec.conditions;
+    context.conditions.utc = catalog::utc_from_unix_ns(frame.utc_mid_unix_ns);
+    context.r_base_from_ned = prior;
+    FrameStars stars;
+    const auto processed = pipeline->process(frame, context, stars);
+    ASSERT_TRUE(processed.ok()) << to_string(processed.error());
+    EXPECT_EQ(stars.identified_by, how) << to_string(stars.identified_by);
+    const auto truth = provider->last_stars();
+    expect_correct_identification({truth.begin(), truth.end()}, stars);
+    const auto attitude = pipeline->attitude(stars, nominal);
+    ASSERT_TRUE(attitude.ok()) << to_string(attitude.error());
+    const Eigen::AngleAxisd error(attitude->r_base_from_ned * spec.r_base_from_ned.transpose());
+    const Eigen::Vector3d error_base = error.angle() * error.axis();
+    const Eigen::Vector3d sigma_base = attitude->covariance_base_rad2.diagonal().cwiseSqrt();
+    for (int axis = 0; axis < 3; ++axis) {
+      EXPECT_LT(std::abs(error_base(axis)), 3.0 * sigma_base(axis) + 0.1 * kArcsec)
+          << "axis " << axis << ": " << error_base(axis) / kArcsec << "\" off, sigma "
+          << sigma_base(axis) / kArcsec << "\"";
+    }
+  }
+}
+
 // Refraction at the zenith is about 1" per degree of zenith distance: across the field it acts
 // as a scale change of about 3e-4, 0.1 px at the frame's edge. Calibrating against observed
 // places that include the given pressure and temperature recovers the truth camera; telling
