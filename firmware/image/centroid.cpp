@@ -82,8 +82,10 @@ struct TileGrid {
   std::int32_t tiles_y = 0;
 };
 
-// Tile index and weight of the upper neighbour for bilinear interpolation between tile centres
-// along one axis (clamped beyond the outer centres).
+// Tile index and weight of the upper neighbour for interpolation between tile centres along one
+// axis, extrapolated linearly beyond the outer centres (weight below 0 or above 1): under a
+// vignetted lens the background falls fastest at the edges, and holding the outer tiles' level
+// over the last half tile put it 3-5 % high there (faint stars at the edge were missed).
 struct Lerp {
   std::int32_t lower = 0;
   std::int32_t upper = 0;
@@ -91,17 +93,12 @@ struct Lerp {
 };
 
 Lerp lerp_axis(double pos_px, std::int32_t tiles) {
-  const double t = (pos_px - (0.5 * kTile - 0.5)) / kTile;
   Lerp l;
-  if (t <= 0.0) return l;
-  const auto lower = static_cast<std::int32_t>(t);
-  if (lower >= tiles - 1) {
-    l.lower = l.upper = tiles - 1;
-    return l;
-  }
-  l.lower = lower;
-  l.upper = lower + 1;
-  l.weight_upper = static_cast<float>(t - lower);
+  if (tiles < 2) return l;
+  const double t = (pos_px - (0.5 * kTile - 0.5)) / kTile;
+  l.lower = std::clamp(static_cast<std::int32_t>(std::floor(t)), 0, tiles - 2);
+  l.upper = l.lower + 1;
+  l.weight_upper = static_cast<float>(t - l.lower);
   return l;
 }
 
@@ -239,14 +236,17 @@ std::size_t label_runs(const FrameRows<Pixel>& rows, std::int32_t width, std::in
   if (width < 3 || height < 3) return n_runs;
   std::size_t prev_begin = 0;
   std::size_t prev_end = 0;
-  std::int32_t band = -1;
+  // The tile rows the two threshold rows hold (both change where a band starts).
+  std::int32_t band_lower = -1;
+  std::int32_t band_upper = -1;
   std::int32_t* vs = ws.vertical_sum.data();
   std::uint8_t* mask = ws.row_mask.data();
   std::fill(ws.row_mask.begin(), ws.row_mask.end(), std::uint8_t{0});
   for (std::int32_t j = 0; j < height; ++j) {
     const Lerp ly = lerp_axis(j, g.tiles_y);
-    if (ly.lower != band) {
-      band = ly.lower;
+    if (ly.lower != band_lower || ly.upper != band_upper) {
+      band_lower = ly.lower;
+      band_upper = ly.upper;
       threshold_columns(ws, g, ly.lower, width, k_sigma, ws.threshold_top.data());
       threshold_columns(ws, g, ly.upper, width, k_sigma, ws.threshold_bottom.data());
     }

@@ -3,13 +3,13 @@
 //
 // Pipeline: per-tile background and noise (median/MAD, then clipped mean/std of a pixel
 // subsample, or the upper tail where the noise is clipped at zero;
-// bilinear between tile centres) -> 3x3 binomial smoothing and a k-sigma threshold (raised until
-// the run and blob tables hold every blob, so the brightest are kept) ->
-// run-length connected components (8-connected, union-find over a fixed run table) -> isolated hot
-// pixels rejected (single-pixel peaks), hot pixels on stars left out of the sums -> Gaussian-
-// windowed iterative centre of gravity on the background-subtracted frame -> flags (saturated,
-// border, elongated, multi-peaked) -> the brightest kMaxStars, brightest first. Assumes a
-// defocused PSF (sigma >= 0.8 px), as the sensor's optics give.
+// bilinear between tile centres, linear beyond the outer ones) -> 3x3 binomial smoothing and a
+// k-sigma threshold (raised until the run and blob tables hold every blob, so the brightest are
+// kept) -> run-length connected components (8-connected, union-find over a fixed run table) ->
+// isolated hot pixels rejected (single-pixel peaks), hot pixels on stars left out of the sums ->
+// Gaussian- windowed iterative centre of gravity on the background-subtracted frame -> flags
+// (saturated, border, elongated, multi-peaked) -> the brightest kMaxStars, brightest first. Assumes
+// a defocused PSF (sigma >= 0.8 px), as the sensor's optics give.
 //
 // Position of a trailed star: the windowed centre of gravity converges on the point about which
 // the star image is symmetric, which for a uniform drift is the position at mid-exposure (the
