@@ -51,6 +51,9 @@ struct FrameFileInfo {
   std::uint32_t exposure_us = 0;
   bool has_site = false;  // FITS with SITELAT and SITELONG (SITEELEV optional, else 0)
   FrameSite site;
+  // An RGB file (PNG, TIFF) the reader reduced to its luminance: already demosaicked, so not a
+  // raw Bayer mosaic.
+  bool reduced_from_colour = false;
   // The last read failed because the frame is larger than the build's frame capacity
   // (error_detail names the capacity and the rebuild that takes it).
   bool larger_than_capacity = false;

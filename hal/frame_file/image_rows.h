@@ -30,9 +30,11 @@ inline void rgb_rows_to_luminance(std::span<const std::byte> rgb, std::size_t wi
   }
 }
 
-// A packed 8- or 16-bit frame of `width` x `height` (all bits significant).
+// A packed 8- or 16-bit frame of `width` x `height` (all bits significant), reduced from RGB
+// when `rgb`.
 inline void set_image_frame_info(FrameFileInfo& info, std::uint32_t width, std::uint32_t height,
-                                 bool sixteen_bit) {
+                                 bool sixteen_bit, bool rgb) {
+  info.reduced_from_colour = rgb;
   info.width_px = width;
   info.height_px = height;
   info.format = sixteen_bit ? PixelFormat::kMono16 : PixelFormat::kMono8;

@@ -144,7 +144,7 @@ HalError read_png(const char* path, std::span<std::byte> pixels, FrameFileInfo& 
   if (rgb) {
     rgb_rows_to_luminance(rgb_samples, header.width, header.height, sample_bytes == 2, pixels);
   }
-  set_image_frame_info(info, header.width, header.height, sample_bytes == 2);
+  set_image_frame_info(info, header.width, header.height, sample_bytes == 2, rgb);
   return HalError::kNone;
 }
 

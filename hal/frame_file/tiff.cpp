@@ -181,7 +181,7 @@ HalError read_tiff(const char* path, std::span<std::byte> pixels, FrameFileInfo&
       rgb_rows_to_luminance(rgb_row, layout.width, 1, sixteen_bit, std::span(out, out_row_bytes));
     }
   }
-  set_image_frame_info(info, layout.width, layout.height, sixteen_bit);
+  set_image_frame_info(info, layout.width, layout.height, sixteen_bit, rgb);
   return HalError::kNone;
 }
 

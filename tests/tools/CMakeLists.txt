@@ -3,7 +3,8 @@
 file(GLOB tools_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(tools_test_sources)
   zenith_add_test_binary(tools_tests SOURCES ${tools_test_sources}
-    LIBS zenith_firmware zenith_cramer_rao nlohmann_json::nlohmann_json PkgConfig::LIBPNG)
+    LIBS zenith_firmware zenith_hal_frame_file zenith_cramer_rao nlohmann_json::nlohmann_json
+    PkgConfig::LIBPNG)
   add_dependencies(tools_tests zenith zenith_catalog_default)
   target_compile_definitions(tools_tests PRIVATE ZENITH_CLI="$<TARGET_FILE:zenith>")
   # The console tests run zenithd too (under the emulator in cross builds; words joined by '|').
@@ -69,4 +70,18 @@ if(NOT CMAKE_CROSSCOMPILING)
         --work ${CMAKE_CURRENT_BINARY_DIR}/realsky_f${scale} --focal-scale ${scale} --check)
     set_tests_properties(tools.realsky_tetra3_f${scale} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
   endforeach()
+endif()
+# Prior search with the tetra3 camera's optics alone (no calibration): every real frame
+# identified around a prior 0.5 deg off, boresight within 10" of solve-field's (exit 77: no
+# astropy, skipped).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME tools.cli_prior_tetra3
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_prior_tetra3.sh $<TARGET_FILE:zenith>)
+  set_tests_properties(tools.cli_prior_tetra3 PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
+# README.md's "Use your own camera": its four commands as written there, on two tetra3 frames.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME tools.readme_own_camera
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_own_camera.sh $<TARGET_FILE:zenith>)
+  set_tests_properties(tools.readme_own_camera PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()

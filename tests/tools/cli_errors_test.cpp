@@ -291,7 +291,7 @@ TEST_F(CliErrors, Calibrate) {
 TEST_F(CliErrors, Attitude) {
   const std::string cal = path("ok.zcal");
   const std::size_t n = check({
-      {{"attitude", path("ok.fits")}, 2, {"--calib FILE is required"}},
+      {{"attitude", path("ok.fits")}, 2, {"give --calib FILE", "or --optics FILE"}},
       {{"attitude", path("ok.fits"), "--calib", path("missing.zcal")},
        3,
        {"cannot open the calibration record", "zenith calibrate -o FILE"}},

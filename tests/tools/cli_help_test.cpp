@@ -19,7 +19,7 @@ TEST(CliHelp, EveryCommandHasHelpWithItsOptionsAndAnExample) {
   TestFolder folder("zenith_cli_help");
   const std::vector<HelpCase> cases = {
       {{},
-       {"catalog", "simulate", "calibrate", "attitude", "report", "console", "pty-pair",
+       {"catalog", "simulate", "calibrate", "attitude", "dark", "report", "console", "pty-pair",
         "tools/demo.sh", "Exit status"}},
       {{"catalog"}, {"build", "info", "cone"}},
       {{"catalog", "build"}, {"--stellarium", "--mag-limit", "--output", "--json", "--quiet"}},
@@ -31,7 +31,9 @@ TEST(CliHelp, EveryCommandHasHelpWithItsOptionsAndAnExample) {
        {"--model", "--output", "--utc", "--lat", "--base-attitude", "--pressure", "--report",
         "--tai-utc", "IERS Bulletin C", "--dut1", "IERS Bulletin A"}},
       {{"attitude"},
-       {"--calib", "--utc", "--base-attitude", "--prior-radius", "--json", "--tai-utc", "--dut1"}},
+       {"--calib", "--utc", "--base-attitude", "--prior-radius", "--json", "--tai-utc", "--dut1",
+        "--optics alone gives the nominal calibration", "--dark"}},
+      {{"dark"}, {"--output", ".fits", ".pgm", "lens capped", "cosmic ray", "--json"}},
       {{"report"}, {"--output", "--previous"}},
       {{"console"},
        {"--serial", "--timeout", "--follow", "--quiet", "unlock", "cal", "set", "get", "follow",

@@ -11,6 +11,7 @@ add_library(zenith_cli STATIC
   console/console_protocol.cpp
   console/device_link.cpp
   console/pty_pair.cpp
+  dark_command.cpp
   simulate_command.cpp
   verdict_advice.cpp
   mapped_file.cpp

@@ -1,5 +1,6 @@
 // `zenith attitude FRAME... --calib FILE`: the base's attitude from each frame with the stored
-// calibration applied (heading, pitch, roll, their 1-sigma, q_base_from_ned). Consecutive
+// calibration applied (heading, pitch, roll, their 1-sigma, q_base_from_ned, the boresight's
+// ICRS place), or with `--optics FILE` alone the nominal calibration of those optics. Consecutive
 // frames are tracked; the first is identified around the prior (--base-attitude).
 //
 // `zenith attitude FRAME... --lost-in-space [--calib FILE] [--patterns FILE]`: each frame
@@ -21,11 +22,13 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
+#include <vector>
 
 #include "calib/calibration_params.h"
 #include "calib/frames.h"
 #include "catalog/lost_in_space/pattern_database.h"
 #include "firmware/pipeline/frame_pipeline.h"
+#include "tools/pattern_builder/pattern_builder.h"
 #include "tools/zenith/attitude_frame.h"
 #include "tools/zenith/calibration_json.h"
 #include "tools/zenith/cli_support.h"
@@ -214,6 +217,16 @@ void add_attitude_json(const firmware::AttitudeEstimate& a, nlohmann::json& r) {
   r["residual_rms_arcsec"] = a.residual_rms_rad * kArcsecPerRad;
 }
 
+// The stars the centroider found (brightest first) in pixel indices (frames.md: pixel (i, j) has
+// its centre at column i, row j), with their SNR: where the frame's stars were seen.
+nlohmann::json centroids_json(const firmware::CentroidResult& centroids) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const firmware::Centroid& c : centroids.stars) {
+    list.push_back({{"col_px", c.col_px}, {"row_px", c.row_px}, {"snr", c.snr}});
+  }
+  return list;
+}
+
 // The error of a frame without attitude; an astrometry refusal names the input and option.
 std::string attitude_failure(const firmware::FramePipeline& pipeline, firmware::PipelineError error,
                              const catalog::ObservingConditions& conditions) {
@@ -259,15 +272,52 @@ firmware::PipelineConfig prior_pipeline_config(const calib::CalibrationParams& p
   return config;
 }
 
+namespace {
+
+// Stars this close together (rad) do not measure the focal length: their separation is a few
+// pixels, its noise a large fraction of it.
+constexpr double kMinFocalPairRad = 0.5 * kRadPerDeg;
+
+// The focal length of the identified stars over that of `params` (above 1: the image is larger):
+// the median, over pairs of stars at least kMinFocalPairRad apart, of their measured separation
+// through `params` over their observed one. A median, so that a wrong match moves it little; 1
+// when no pair is that far apart.
+double measured_focal_scale(const firmware::FrameStars& stars,
+                            const calib::CalibrationParams& params) {
+  std::vector<double> ratios;
+  for (std::size_t i = 0; i < stars.stars.size(); ++i) {
+    const Eigen::Vector3d a = params.base_from_measured(stars.stars[i].measured_px);
+    for (std::size_t j = i + 1; j < stars.stars.size(); ++j) {
+      const double observed =
+          std::acos(std::clamp(stars.stars[i].dir_ned.dot(stars.stars[j].dir_ned), -1.0, 1.0));
+      if (observed < kMinFocalPairRad) continue;
+      const Eigen::Vector3d b = params.base_from_measured(stars.stars[j].measured_px);
+      ratios.push_back(std::acos(std::clamp(a.dot(b), -1.0, 1.0)) / observed);
+    }
+  }
+  if (ratios.empty()) return 1.0;
+  const auto middle = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), middle, ratios.end());
+  return *middle;
+}
+
+}  // namespace
+
 nlohmann::json prior_frame_attitude(firmware::FramePipeline& pipeline, const hal::FrameView& frame,
                                     const firmware::FrameContext& context,
                                     const calib::CalibrationParams& params,
-                                    firmware::FrameStars& stars) {
+                                    firmware::FrameStars& stars, bool fit_focal_length) {
   nlohmann::json r;
   const auto processed = pipeline.process(frame, context, stars);
+  calib::CalibrationParams used = params;
+  if (processed.ok() && fit_focal_length) {
+    const double scale = measured_focal_scale(stars, params);
+    used.optics.focal_length_mm *= scale;
+    r["focal_scale"] = scale;
+  }
   const auto estimate =
       processed.ok()
-          ? pipeline.attitude(stars, params)
+          ? pipeline.attitude(stars, used)
           : Result<firmware::AttitudeEstimate, firmware::PipelineError>(processed.error());
   if (!estimate.ok()) {
     r["valid"] = false;
@@ -312,6 +362,7 @@ bool lost_in_space_frame(const AttitudeArgs& args, const LoadedFrame& frame,
   r["time_ms"] =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   r["stars_detected"] = detected;
+  r["centroids"] = centroids_json(pipeline.centroids());
   if (!solved.ok()) {
     r["valid"] = false;
     r["error"] =
@@ -431,7 +482,7 @@ bool lost_in_space_frames(const AttitudeArgs& args, nlohmann::json& results) {
       std::make_unique<firmware::FramePipeline>(catalog.view(), config, &patterns.view());
   if (!args.calib_file.empty()) pipeline->set_identification_calibration(&params);
   auto stars = std::make_unique<firmware::FrameStars>();
-  const FrameLoader loader(args.observing.dark_file);
+  const FrameLoader loader(args.observing.dark_file, camera.sensor);
   for (const std::string& path : args.frames) {
     const LoadedFrame frame = loader.load(path);
     nlohmann::json r = {{"frame", path}, {"warnings", nlohmann::json::array()}};
@@ -445,11 +496,51 @@ bool lost_in_space_frames(const AttitudeArgs& args, nlohmann::json& results) {
   return all_valid;
 }
 
+// The calibration of the prior path: the record of --calib, else the nominal calibration of the
+// optics (no distortion, base = camera in the nominal mounting of frames.md: stars_used 0, which
+// the pipeline weighs and gates as uncalibrated).
+calib::CalibrationParams prior_calibration(const AttitudeArgs& args,
+                                           const calib::CameraOptics& camera) {
+  if (!args.calib_file.empty()) return load_calibration(args.calib_file);
+  calib::CalibrationParams nominal;
+  nominal.optics = camera.optics;
+  return nominal;
+}
+
+// The boresight of a valid prior-path attitude as an ICRS place (the astrometry's inverse at
+// the frame's time and site), for comparing with other solvers' sky coordinates.
+void add_prior_inertial_json(const nlohmann::json& r, const calib::CalibrationParams& params,
+                             const catalog::ObservingConditions& conditions, nlohmann::json& out) {
+  const nlohmann::json& q = r["q_base_from_ned"];
+  const Eigen::Quaterniond q_base_from_ned(q[0].get<double>(), q[1].get<double>(),
+                                           q[2].get<double>(), q[3].get<double>());
+  const Eigen::Vector3d boresight_ned =
+      q_base_from_ned.toRotationMatrix().transpose() *
+      params.base_from_measured(Eigen::Vector2d::Zero()).normalized();
+  catalog::ObservedPlaceContext context;
+  if (!context.init(conditions).ok()) return;
+  const auto place = context.icrs_from_ned(boresight_ned);
+  if (!place.ok()) return;
+  out["inertial"] = {{"boresight_ra_deg", place->ra_rad * kDegPerRad},
+                     {"boresight_dec_deg", place->dec_rad * kDegPerRad}};
+}
+
 bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
   bool all_valid = true;
-  const calib::CalibrationParams params = load_calibration(args.calib_file);
+  const calib::CameraOptics camera = load_camera_optics(args.observing.optics_file);
+  const calib::CalibrationParams params = prior_calibration(args, camera);
+  const bool calibrated = !args.calib_file.empty();
   OpenCatalog catalog(args.observing.catalog_file);
   firmware::PipelineConfig config = prior_pipeline_config(params, args.prior_radius_deg);
+  if (!calibrated) {
+    // The optics' own focal-length range and catalog depth (the limit `zenith patterns build`
+    // derives from the field), not the seed sensor's.
+    config.identifier.focal_tolerance =
+        std::max(config.identifier.focal_tolerance, camera.focal_length_tolerance);
+    if (!args.observing.optics_file.empty()) {
+      config.candidate_mag_limit = pattern_options_for(camera, catalog.view()).mag_limit;
+    }
+  }
   // Streaked frames: a given rate, else the streaks' own (gyro-free).
   std::optional<Eigen::Vector3d> rate;
   if (!args.rate.empty()) rate = parse_rate(args.rate);
@@ -465,13 +556,14 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
   } catch (const CommandError&) {
     if (!args.patterns_file.empty()) throw;
   }
+  if (patterns) warn_if_patterns_for_another_field(patterns->view(), camera);
   auto pipeline = std::make_unique<firmware::FramePipeline>(catalog.view(), config,
                                                             patterns ? &patterns->view() : nullptr);
-  pipeline->set_identification_calibration(&params);
+  if (calibrated) pipeline->set_identification_calibration(&params);
   auto stars = std::make_unique<firmware::FrameStars>();
   const Eigen::Matrix3d prior =
       calib::r_base_from_ned(parse_base_attitude(args.observing.base_attitude));
-  const FrameLoader loader(args.observing.dark_file);
+  const FrameLoader loader(args.observing.dark_file, camera.sensor);
   for (const std::string& path : args.frames) {
     const LoadedFrame frame = loader.load(path);
     firmware::FrameContext context;
@@ -481,7 +573,10 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
     nlohmann::json r = {{"frame", path},
                         {"utc", iso_from_utc(context.conditions.utc)},
                         {"warnings", time_warnings(context.conditions)}};
-    r.update(prior_frame_attitude(*pipeline, frame.view(), context, params, *stars));
+    r.update(prior_frame_attitude(*pipeline, frame.view(), context, params, *stars, !calibrated));
+    r["centroids"] = centroids_json(pipeline->centroids());
+    r["mounting"] = calibrated ? "calibration " + args.calib_file : kNominalMounting;
+    if (r["valid"]) add_prior_inertial_json(r, params, context.conditions, r);
     r["motion"] = motion_json(stars->motion);
     if (!r["valid"]) all_valid = false;
     print_warnings(r["warnings"].get<std::vector<std::string>>());
@@ -492,7 +587,7 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
                     r["pitch_deg"].get<double>(), r["roll_deg"].get<double>(),
                     r["stars_matched"].get<std::size_t>());
         print_protection(r);
-        std::printf("\n");
+        std::printf("%s\n", r["mounting"] == kNominalMounting ? "  [nominal mounting]" : "");
       } else {
         std::printf("%s  no attitude: %s\n", r["utc"].get<std::string>().c_str(),
                     r["error"].get<std::string>().c_str());
@@ -511,9 +606,10 @@ void run_attitude(const AttitudeArgs& args) {
         "or unidentifiable stars (clouds, exposure, focus)");
     return;
   }
-  if (args.calib_file.empty()) {
+  if (args.calib_file.empty() && args.observing.optics_file.empty()) {
     throw CommandError(ExitStatus::kUsage,
-                       "--calib FILE is required (or --lost-in-space, which works without)");
+                       "give --calib FILE (a calibration record), or --optics FILE for the "
+                       "nominal calibration of those optics, or --lost-in-space (no prior)");
   }
   run_and_report(
       args, [&](nlohmann::json& results) { return prior_frames(args, results); },
@@ -530,12 +626,15 @@ void register_attitude_command(CLI::App& app) {
       "Example: zenith attitude tilted*.fits --calib zenith.zcal --base-attitude 37,2,-1.5");
   cmd->add_option("frames", args->frames, "FITS, PGM, PNG or TIFF frames")->required();
   cmd->add_option("--calib", args->calib_file,
-                  "Calibration record (zenith calibrate -o); required unless --lost-in-space");
+                  "Calibration record (zenith calibrate -o). Without it, --optics alone gives "
+                  "the nominal calibration of those optics (no distortion, base = camera in "
+                  "the nominal mounting of frames.md); one of the two unless --lost-in-space");
   add_observing_options(*cmd, args->observing);
   add_dark_option(*cmd, args->observing);
   cmd->add_option("--prior-radius", args->prior_radius_deg,
                   "How far the boresight may be from the prior's base normal, degrees");
-  cmd->add_flag("--json", args->json, "Print the result as JSON");
+  cmd->add_flag("--json", args->json,
+                "Print the result as JSON (with each frame's centroids: column, row, SNR)");
   cmd->add_flag("--lost-in-space", args->lost_in_space,
                 "Identify each frame with no attitude prior (pattern database); the inertial "
                 "attitude needs no site or time, heading/pitch/roll need both");

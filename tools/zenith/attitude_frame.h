@@ -38,10 +38,13 @@ firmware::PipelineConfig prior_pipeline_config(const calib::CalibrationParams& p
                                                double prior_radius_deg);
 
 // One frame through `pipeline` (made with prior_pipeline_config, the calibration set for
-// identification): process() and the gated attitude, as the command's per-frame JSON.
+// identification): process() and the gated attitude, as the command's per-frame JSON. With
+// `fit_focal_length` (a nominal calibration: an optics file may be a few per cent off, which
+// would fail the consistency gate or pull the boresight) the attitude is solved at the focal
+// length the identified stars measure ("focal_scale" in the JSON), as lost in space does.
 nlohmann::json prior_frame_attitude(firmware::FramePipeline& pipeline, const hal::FrameView& frame,
                                     const firmware::FrameContext& context,
                                     const calib::CalibrationParams& params,
-                                    firmware::FrameStars& stars);
+                                    firmware::FrameStars& stars, bool fit_focal_length = false);
 
 }  // namespace zenith::tools

@@ -101,7 +101,8 @@ void write_record(const std::string& path, const calib::CalibrationSolution& sol
 }
 
 void run_calibrate(const CalibrateArgs& args) {
-  const calib::Optics optics = load_optics(args.observing.optics_file);
+  const calib::CameraOptics camera = load_camera_optics(args.observing.optics_file);
+  const calib::Optics& optics = camera.optics;
   CalibrationContext context;
   context.optics = optics;
   context.base_attitude = parse_base_attitude(args.observing.base_attitude);
@@ -128,7 +129,7 @@ void run_calibrate(const CalibrateArgs& args) {
   std::vector<calib::FrameObservation> frames;
   ProgressLine progress(args.quiet);
   std::int64_t last_frame_unix_s = 0;
-  const FrameLoader loader(args.observing.dark_file);
+  const FrameLoader loader(args.observing.dark_file, camera.sensor);
   for (const std::string& path : args.frames) {
     const LoadedFrame frame = loader.load(path);
     firmware::FrameContext frame_context;

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <utility>
 
+#include "firmware/image/bayer_luminance.h"
 #include "firmware/image/dark_frame.h"
 
 namespace zenith::tools {
@@ -137,8 +138,6 @@ calib::CameraOptics load_camera_optics(const std::string& path) {
   return *parsed;
 }
 
-calib::Optics load_optics(const std::string& path) { return load_camera_optics(path).optics; }
-
 hal::FrameView LoadedFrame::view() const { return hal::frame_view(info, pixels); }
 
 LoadedFrame load_frame(const std::string& path) {
@@ -168,8 +167,8 @@ LoadedFrame load_frame(const std::string& path) {
 
 void add_dark_option(CLI::App& command, ObservingOptions& o) {
   command.add_option("--dark", o.dark_file,
-                     "Dark frame (shutter closed, same exposure, gain and temperature) subtracted "
-                     "from every frame");
+                     "Dark frame (shutter closed, same exposure, gain and temperature; `zenith "
+                     "dark` makes one of several) subtracted from every frame");
 }
 
 namespace {
@@ -181,7 +180,8 @@ std::string frame_layout(const hal::FrameFileInfo& info) {
 
 }  // namespace
 
-FrameLoader::FrameLoader(const std::string& dark_path) {
+FrameLoader::FrameLoader(const std::string& dark_path, calib::SensorLayout sensor)
+    : sensor_(sensor) {
   if (dark_path.empty()) return;
   dark_ = load_frame(dark_path);
   const auto pedestal = firmware::dark_pedestal_adu(dark_->view());
@@ -193,9 +193,39 @@ FrameLoader::FrameLoader(const std::string& dark_path) {
   pedestal_adu_ = *pedestal;
 }
 
+namespace {
+
+// A raw Bayer mosaic as its luminance; an RGB file is refused (its colour is already mixed).
+void to_luminance(LoadedFrame& frame, calib::SensorLayout sensor) {
+  if (frame.info.reduced_from_colour) {
+    throw CommandError(ExitStatus::kUnreadableInput,
+                       frame.path + ": an RGB file, but the optics say sensor = " +
+                           std::string(calib::to_string(sensor)) +
+                           " (a raw mosaic in a mono file) — give the camera's raw frames, or "
+                           "sensor = mono for colour files (read as their BT.709 luminance)");
+  }
+  std::vector<std::byte> pixels(frame.info.data_bytes);
+  hal::FrameView luminance;
+  const auto converted = firmware::bayer_luminance(frame.view(), pixels, luminance);
+  if (!converted.ok()) {
+    throw CommandError(ExitStatus::kUnreadableInput, frame.path + ": not a usable Bayer frame: " +
+                                                         firmware::to_string(converted.error()));
+  }
+  frame.pixels = std::move(pixels);
+}
+
+}  // namespace
+
 LoadedFrame FrameLoader::load(const std::string& path) const {
   LoadedFrame frame = load_frame(path);
-  if (!dark_) return frame;
+  subtract_dark(frame);
+  if (sensor_ != calib::SensorLayout::kMono) to_luminance(frame, sensor_);
+  return frame;
+}
+
+void FrameLoader::subtract_dark(LoadedFrame& frame) const {
+  if (!dark_) return;
+  const std::string& path = frame.path;
   std::vector<std::byte> corrected_pixels(frame.info.data_bytes);
   hal::FrameView corrected;
   const auto subtracted = firmware::subtract_dark(frame.view(), dark_->view(), pedestal_adu_,
@@ -208,7 +238,6 @@ LoadedFrame FrameLoader::load(const std::string& path) const {
                            " — take the dark with the same camera and settings");
   }
   frame.pixels = std::move(corrected_pixels);
-  return frame;
 }
 
 catalog::ObservingConditions conditions_for(const ObservingOptions& o,

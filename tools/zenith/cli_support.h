@@ -74,8 +74,6 @@ calib::BaseAttitude parse_base_attitude(const std::string& text);
 // missing keys keep the seed's sensor, focal length known to 1 %), or the seed's sensor when
 // `path` is empty.
 calib::CameraOptics load_camera_optics(const std::string& path);
-// Its nominal optics alone.
-calib::Optics load_optics(const std::string& path);
 
 // A frame file in memory.
 struct LoadedFrame {
@@ -91,16 +89,23 @@ void add_dark_option(CLI::App& command, ObservingOptions& options);
 
 // Loads frames and subtracts the dark frame of --dark from each (firmware/image/dark_frame.h:
 // frame - dark + the dark's median, so that the background keeps its level). A dark of another
-// size, pixel format or bit depth than a frame is refused (unreadable input) naming both.
+// size, pixel format or bit depth than a frame is refused (unreadable input) naming both. When
+// the optics say the sensor is a Bayer mosaic, each (dark-corrected) raw frame is turned into
+// its luminance at full resolution (firmware/image/bayer_luminance.h); an RGB file, which the
+// camera's software has already demosaicked, is then refused.
 class FrameLoader {
  public:
   // No dark when `dark_path` is empty.
-  explicit FrameLoader(const std::string& dark_path);
+  explicit FrameLoader(const std::string& dark_path,
+                       calib::SensorLayout sensor = calib::SensorLayout::kMono);
   LoadedFrame load(const std::string& path) const;
 
  private:
+  void subtract_dark(LoadedFrame& frame) const;
+
   std::optional<LoadedFrame> dark_;
   std::uint32_t pedestal_adu_ = 0;
+  calib::SensorLayout sensor_ = calib::SensorLayout::kMono;
 };
 
 // The observing conditions of a frame: the options where given, else the frame's header

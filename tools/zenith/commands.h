@@ -19,6 +19,9 @@ void register_calibrate_command(CLI::App& app);
 // `zenith attitude` (attitude_command.cpp).
 void register_attitude_command(CLI::App& app);
 
+// `zenith dark` (dark_command.cpp).
+void register_dark_command(CLI::App& app);
+
 // `zenith patterns build` (patterns_command.cpp).
 void register_patterns_command(CLI::App& app);
 

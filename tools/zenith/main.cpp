@@ -1,4 +1,4 @@
-// zenith: the host command-line tool (catalog, simulate, calibrate, attitude, patterns,
+// zenith: the host command-line tool (catalog, simulate, calibrate, attitude, dark, patterns,
 // report, console).
 // Exit status: 0 a valid result, 2 a usage error, 3 unreadable input, 4 no valid solution.
 #include <cstdio>
@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   zenith::tools::register_simulate_command(app);
   zenith::tools::register_calibrate_command(app);
   zenith::tools::register_attitude_command(app);
+  zenith::tools::register_dark_command(app);
   zenith::tools::register_patterns_command(app);
   zenith::tools::register_report_command(app);
   zenith::tools::register_console_command(app);
