@@ -75,16 +75,26 @@ std::uint32_t pixel_adu(const hal::FrameView& frame, std::size_t col, std::size_
 }
 
 Result<DarkLevel, DarkError> dark_level(const hal::FrameView& dark) {
-  if (!dark_frame_valid(dark)) return DarkError::kInvalidFrame;
-  const std::size_t pixels = std::size_t{dark.width_px} * dark.height_px;
+  return lattice_level(dark, 0, 0, 1);
+}
+
+Result<DarkLevel, DarkError> lattice_level(const hal::FrameView& frame, std::size_t col0,
+                                           std::size_t row0, std::size_t spacing) {
+  if (!dark_frame_valid(frame) || spacing == 0 || col0 >= frame.width_px ||
+      row0 >= frame.height_px) {
+    return DarkError::kInvalidFrame;
+  }
+  const std::size_t cols = (frame.width_px - col0 + spacing - 1) / spacing;
+  const std::size_t rows = (frame.height_px - row0 + spacing - 1) / spacing;
+  const std::size_t pixels = cols * rows;
   // An odd step walks across columns as well as rows.
   std::size_t step = pixels / kPedestalSamples + 1;
   if (step % 2 == 0) ++step;
   std::array<std::uint16_t, kPedestalSamples> values{};
   std::size_t count = 0;
   for (std::size_t i = 0; i < pixels && count < values.size(); i += step) {
-    values[count++] =
-        static_cast<std::uint16_t>(pixel_adu(dark, i % dark.width_px, i / dark.width_px));
+    values[count++] = static_cast<std::uint16_t>(
+        pixel_adu(frame, col0 + spacing * (i % cols), row0 + spacing * (i / cols)));
   }
   const auto end = values.begin() + static_cast<std::ptrdiff_t>(count);
   const auto middle = values.begin() + static_cast<std::ptrdiff_t>(count / 2);

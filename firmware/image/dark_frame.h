@@ -44,6 +44,10 @@ struct DarkLevel {
   double sigma_adu = 0.0;
 };
 Result<DarkLevel, DarkError> dark_level(const hal::FrameView& dark);
+// The same of the pixels (col0 + k spacing, row0 + l spacing), k, l = 0, 1, ...: one colour of
+// a Bayer mosaic with spacing 2. kInvalidFrame also for a zero spacing or a start outside.
+Result<DarkLevel, DarkError> lattice_level(const hal::FrameView& frame, std::size_t col0,
+                                           std::size_t row0, std::size_t spacing);
 
 // Whether `frame`'s size, stride and data are consistent; the value of one pixel, ADU.
 bool dark_frame_valid(const hal::FrameView& frame);

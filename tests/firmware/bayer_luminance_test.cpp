@@ -1,6 +1,6 @@
-// Bayer mosaics to luminance (firmware/image/bayer_luminance.h): a flat field behind any of the
-// four filter orders with unequal channel gains comes out flat (no colour pattern left), and the
-// stars of a rendered frame, mosaicked with gains R 0.5, G 1.0, B 0.35, centroid where the mono
+// Bayer mosaics to one grey image (firmware/image/bayer_luminance.h): a flat field behind any of
+// the four filter orders with unequal channel gains comes out flat (no colour pattern left), and
+// the stars of a rendered frame, mosaicked with gains R 0.5, G 1.0, B 0.35, centroid where the mono
 // frame's do within their noise; bad frames are refused.
 #include "firmware/image/bayer_luminance.h"
 
@@ -34,6 +34,9 @@ constexpr std::array<std::array<int, 4>, 4> kOrders = {{
     {1, 0, 2, 1},  // GRBG
     {1, 2, 0, 1},  // GBRG
 }};
+constexpr std::array<calib::SensorLayout, 4> kLayouts = {
+    calib::SensorLayout::kBayerRggb, calib::SensorLayout::kBayerBggr,
+    calib::SensorLayout::kBayerGrbg, calib::SensorLayout::kBayerGbrg};
 constexpr std::array<double, 3> kGains = {0.5, 1.0, 0.35};
 
 // `mono` behind the filter: the signal above `bias_adu` scaled by each pixel's channel gain.
@@ -50,17 +53,15 @@ Frame16 mosaic(const Frame16& mono, const std::array<int, 4>& order, double bias
 }
 
 TEST(BayerLuminance, FlatFieldBehindAnyFilterOrderComesOutFlat) {
-  for (const auto& order : kOrders) {
-    const Frame16 flat = mosaic(filled(37, 23, 1600), order, 0.0);
+  for (std::size_t k = 0; k < kOrders.size(); ++k) {
+    const Frame16 flat = mosaic(filled(37, 23, 1600), kOrders[k], 0.0);
     std::vector<std::byte> out(flat.samples.size() * 2);
     hal::FrameView luminance;
-    ASSERT_TRUE(bayer_luminance(flat.view(), out, luminance).ok());
-    // R/4 + G/2 + B/4 of the flat field at every pixel, the borders included.
-    const auto expected = static_cast<std::uint16_t>(
-        std::lround(1600.0 * (kGains[0] / 4 + kGains[1] / 2 + kGains[2] / 4)));
+    ASSERT_TRUE(bayer_luminance(flat.view(), kLayouts[k], out, luminance).ok());
+    // The green channels' level at every pixel, the borders included.
     for (std::size_t row = 0; row < flat.height; ++row) {
       for (std::size_t col = 0; col < flat.width; ++col) {
-        ASSERT_NEAR(at(luminance, col, row), expected, 1) << "col " << col << " row " << row;
+        ASSERT_EQ(at(luminance, col, row), 1600) << "col " << col << " row " << row;
       }
     }
   }
@@ -77,11 +78,11 @@ TEST(BayerLuminance, StarsCentroidWhereTheMonoFramesDo) {
   const CentroidConfig config;
   ASSERT_TRUE(find_centroids(mono.view(12), config, *workspace, *mono_stars).ok());
   ASSERT_EQ(mono_stars->stars.size(), scene.stars.size());
-  for (const auto& order : kOrders) {
-    const Frame16 raw = mosaic(mono, order, params.bias_adu);
+  for (std::size_t k = 0; k < kOrders.size(); ++k) {
+    const Frame16 raw = mosaic(mono, kOrders[k], params.bias_adu);
     std::vector<std::byte> out(raw.samples.size() * 2);
     hal::FrameView luminance;
-    ASSERT_TRUE(bayer_luminance(raw.view(12), out, luminance).ok());
+    ASSERT_TRUE(bayer_luminance(raw.view(12), kLayouts[k], out, luminance).ok());
     ASSERT_TRUE(find_centroids(luminance, config, *workspace, *bayer_stars).ok());
     EXPECT_EQ(bayer_stars->stars.size(), mono_stars->stars.size());
     for (const Centroid& m : mono_stars->stars) {
@@ -94,11 +95,10 @@ TEST(BayerLuminance, StarsCentroidWhereTheMonoFramesDo) {
         }
       }
       ASSERT_NE(nearest, nullptr);
-      // Per axis the centroid noise is about the PSF's sigma over the SNR (the filter widens
-      // the PSF by 0.5 px^2); the two frames share their noise only in part: 4 sigma of both.
-      const double sigma_mono = params.psf_sigma_px / m.snr;
-      const double sigma_bayer =
-          std::sqrt(params.psf_sigma_px * params.psf_sigma_px + 0.5) / nearest->snr;
+      // Per axis the centroid noise is about the PSF's sigma over the SNR; the two frames share
+      // their noise only in part: 4 sigma of both.
+      const double sigma_mono = params.psf_sigma_px / static_cast<double>(m.snr);
+      const double sigma_bayer = params.psf_sigma_px / static_cast<double>(nearest->snr);
       const double tolerance = 4.0 * std::hypot(sigma_mono, sigma_bayer);
       EXPECT_NEAR(nearest->col_px, m.col_px, tolerance)
           << "star at " << m.col_px << ", " << m.row_px;
@@ -111,11 +111,16 @@ TEST(BayerLuminance, StarsCentroidWhereTheMonoFramesDo) {
 TEST(BayerLuminance, RefusesBadFramesAndSmallBuffers) {
   std::vector<std::byte> out(64);
   hal::FrameView luminance;
-  EXPECT_EQ(bayer_luminance(hal::FrameView{}, out, luminance).error(), BayerError::kInvalidFrame);
+  constexpr auto kRggb = calib::SensorLayout::kBayerRggb;
+  EXPECT_EQ(bayer_luminance(hal::FrameView{}, kRggb, out, luminance).error(),
+            BayerError::kInvalidFrame);
   const Frame16 single = filled(1, 4, 10);
-  EXPECT_EQ(bayer_luminance(single.view(), out, luminance).error(), BayerError::kTooSmall);
+  EXPECT_EQ(bayer_luminance(single.view(), kRggb, out, luminance).error(), BayerError::kTooSmall);
   const Frame16 large = filled(8, 8, 10);
-  EXPECT_EQ(bayer_luminance(large.view(), out, luminance).error(), BayerError::kBufferTooSmall);
+  EXPECT_EQ(bayer_luminance(large.view(), calib::SensorLayout::kMono, out, luminance).error(),
+            BayerError::kNotBayer);
+  EXPECT_EQ(bayer_luminance(large.view(), kRggb, out, luminance).error(),
+            BayerError::kBufferTooSmall);
 }
 
 }  // namespace

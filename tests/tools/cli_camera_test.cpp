@@ -230,12 +230,15 @@ TEST_F(CliCamera, BayerMosaicSolvesWithTheMonoFramesCentroidsAndAttitude) {
   ASSERT_EQ(mono.exit_code, 0) << mono.err;
   ASSERT_EQ(bayer.exit_code, 0) << bayer.err;
   const nlohmann::json m = nlohmann::json::parse(mono.out), b = nlohmann::json::parse(bayer.out);
-  // Every mono star of SNR 10 or more is found in the mosaic within 4 sigma of both centroids.
+  // Every isolated mono star of SNR 10 or more is found in the mosaic within 4 sigma of both
+  // centroids.
   std::size_t compared = 0;
   for (const nlohmann::json& s : m["centroids"]) {
     const double snr = s["snr"].get<double>();
     if (snr < 10.0) continue;
     const double col = s["col_px"].get<double>(), row = s["row_px"].get<double>();
+    // Blends (another star within 10 px) split or merge with the noise: not compared.
+    if (centroids_near(m, col, row, 10.0) > 1) continue;
     const nlohmann::json* nearest = nullptr;
     double distance = 1e9;
     for (const nlohmann::json& t : b["centroids"]) {
@@ -246,10 +249,11 @@ TEST_F(CliCamera, BayerMosaicSolvesWithTheMonoFramesCentroidsAndAttitude) {
       }
     }
     ASSERT_NE(nearest, nullptr);
-    // The filter widens the PSF by 0.5 px^2 per axis.
-    const double sigma = std::hypot(kPsfSigmaPx / snr, std::sqrt(kPsfSigmaPx * kPsfSigmaPx + 0.5) /
-                                                           (*nearest)["snr"].get<double>());
-    EXPECT_LT(distance, 4.0 * std::sqrt(2.0) * sigma) << "star at " << col << ", " << row;
+    const double sigma =
+        std::hypot(kPsfSigmaPx / snr, kPsfSigmaPx / (*nearest)["snr"].get<double>());
+    EXPECT_LT(distance, 4.0 * std::sqrt(2.0) * sigma)
+        << "star at " << col << ", " << row << " (SNR " << snr << ") and in the mosaic "
+        << *nearest;
     ++compared;
   }
   EXPECT_GE(compared, 10u);

@@ -2,7 +2,8 @@
 // colour PNG and the real 16-bit TIFF frames of tetra3 are read (where the build's frame
 // capacity takes them, the host presets; refused naming the capacity elsewhere), a 5000 x 4000
 // frame is refused naming the capacity and the rebuild, and --dark subtracts a dark frame of the
-// same camera settings and refuses one of another size or depth.
+// same camera settings and refuses one of another size or depth; a colour file with the optics of
+// a Bayer sensor is refused.
 #include <gtest/gtest.h>
 #include <png.h>
 
@@ -148,6 +149,21 @@ TEST_F(CliFrameFiles, OtherCamerasFramesReadOrRefusedByCapacity) {
     EXPECT_EQ(colour.exit_code, 4) << colour.err;
     const nlohmann::json r = nlohmann::json::parse(colour.out);
     EXPECT_EQ(r["stars_detected"].get<int>(), kColourStars) << colour.out;
+    // Optics of a Bayer sensor want its raw mosaic, not a file its software demosaicked.
+    {
+      std::ofstream optics(path("bayer.optics"));
+      optics << "focal_length_mm = 50\npixel_pitch_um = 4.65\nwidth_px = 1392\nheight_px = 1040\n"
+                "sensor = bayer_rggb\n";
+    }
+    const ProcessResult bayer = zenith(
+        {"attitude", "--lost-in-space", path("camera.png"), "--optics", path("bayer.optics")},
+        "bayer_rgb");
+    EXPECT_EQ(bayer.exit_code, 3);
+    EXPECT_TRUE(contains(bayer.err,
+                         "camera.png: an RGB file, but the optics say sensor = "
+                         "bayer_rggb"))
+        << bayer.err;
+    EXPECT_TRUE(contains(bayer.err, "give the camera's raw frames")) << bayer.err;
   } else {
     EXPECT_EQ(colour.exit_code, 3);
     EXPECT_TRUE(contains(colour.err,

@@ -4,7 +4,7 @@
 # three frames of a capped lens made here (16-bit TIFF: a level of 200 ADU with 3 ADU of noise
 # and a few warm pixels): every step exits 0 and both frames are solved.
 set -euo pipefail
-zenith=$1
+zenith=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")  # the commands run in a work folder
 root=$(cd "$(dirname "$0")/../.." && pwd)
 if ! /usr/bin/python3 -c 'import PIL, numpy' 2>/dev/null; then
   echo "readme_own_camera: skipped: /usr/bin/python3 has no PIL and numpy (tools/setup.sh)"

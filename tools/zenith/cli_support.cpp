@@ -195,7 +195,8 @@ FrameLoader::FrameLoader(const std::string& dark_path, calib::SensorLayout senso
 
 namespace {
 
-// A raw Bayer mosaic as its luminance; an RGB file is refused (its colour is already mixed).
+// A raw Bayer mosaic with its channels equalised; an RGB file is refused (its colour is already
+// mixed).
 void to_luminance(LoadedFrame& frame, calib::SensorLayout sensor) {
   if (frame.info.reduced_from_colour) {
     throw CommandError(ExitStatus::kUnreadableInput,
@@ -206,7 +207,7 @@ void to_luminance(LoadedFrame& frame, calib::SensorLayout sensor) {
   }
   std::vector<std::byte> pixels(frame.info.data_bytes);
   hal::FrameView luminance;
-  const auto converted = firmware::bayer_luminance(frame.view(), pixels, luminance);
+  const auto converted = firmware::bayer_luminance(frame.view(), sensor, pixels, luminance);
   if (!converted.ok()) {
     throw CommandError(ExitStatus::kUnreadableInput, frame.path + ": not a usable Bayer frame: " +
                                                          firmware::to_string(converted.error()));

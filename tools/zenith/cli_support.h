@@ -90,9 +90,9 @@ void add_dark_option(CLI::App& command, ObservingOptions& options);
 // Loads frames and subtracts the dark frame of --dark from each (firmware/image/dark_frame.h:
 // frame - dark + the dark's median, so that the background keeps its level). A dark of another
 // size, pixel format or bit depth than a frame is refused (unreadable input) naming both. When
-// the optics say the sensor is a Bayer mosaic, each (dark-corrected) raw frame is turned into
-// its luminance at full resolution (firmware/image/bayer_luminance.h); an RGB file, which the
-// camera's software has already demosaicked, is then refused.
+// the optics say the sensor is a Bayer mosaic, each (dark-corrected) raw frame has its colour
+// channels equalised at full resolution (firmware/image/bayer_luminance.h); an RGB file, which
+// the camera's software has already demosaicked, is then refused.
 class FrameLoader {
  public:
   // No dark when `dark_path` is empty.
