@@ -1,6 +1,7 @@
 // A user's own camera through the `zenith` CLI: `zenith dark` makes the dark frame of three
 // frames with the lens capped (warm pixels kept, a cosmic ray of one frame dropped, the warm
-// pixels counted; too few frames or frames of other sizes and depths refused naming the file),
+// pixels counted; too few frames, frames of other sizes and depths or with stars refused naming
+// the file, as are an output of another format and one that cannot be written),
 // and `zenith attitude --dark` with it sees no star at the warm pixels of a star frame; a raw
 // Bayer mosaic (a rendered frame behind an RGGB filter with gains R 0.5, G 1.0, B 0.35) solved
 // with Bayer optics gives the mono frame's centroids within their noise and its attitude.
@@ -179,7 +180,7 @@ TEST_F(CliCamera, DarkKeepsWarmPixelsDropsACosmicRayAndRemovesThemFromStarFrames
   EXPECT_TRUE(after["valid"].get<bool>());
 }
 
-TEST_F(CliCamera, DarkRefusesTooFewFramesAndFramesOfAnotherLayout) {
+TEST_F(CliCamera, DarkRefusesTooFewFramesFramesOfAnotherLayoutAndBadOutputs) {
   simulate("a.fits", {"--zero-point", "1e-6", "--seed", "21"});
   simulate("b.fits", {"--zero-point", "1e-6", "--seed", "22"});
   simulate("b8.fits", {"--zero-point", "1e-6", "--seed", "23", "--bits", "8"});
@@ -201,6 +202,15 @@ TEST_F(CliCamera, DarkRefusesTooFewFramesAndFramesOfAnotherLayout) {
       {"dark", "-o", path("d.fits"), path("a.fits"), path("b.fits"), path("b8.fits")}, "depth");
   EXPECT_EQ(depth.exit_code, 3);
   EXPECT_TRUE(contains(depth.err, "b8.fits: 768 x 576 at 8 bits")) << depth.err;
+  const ProcessResult name =
+      zenith({"dark", "-o", path("d.txt"), path("a.fits"), path("b.fits"), path("a.fits")}, "name");
+  EXPECT_EQ(name.exit_code, 2);
+  EXPECT_TRUE(contains(name.err, "d.txt: give a .fits or .pgm file name")) << name.err;
+  const ProcessResult unwritable = zenith(
+      {"dark", "-o", "/proc/zenith_dark.fits", path("a.fits"), path("b.fits"), path("a.fits")},
+      "unwritable");
+  EXPECT_EQ(unwritable.exit_code, 3);
+  EXPECT_TRUE(contains(unwritable.err, "cannot write the dark frame")) << unwritable.err;
   // A frame with stars is not a dark.
   simulate("stars.fits", {"--seed", "24"});
   const ProcessResult light = zenith(

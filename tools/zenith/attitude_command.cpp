@@ -509,8 +509,8 @@ calib::CalibrationParams prior_calibration(const AttitudeArgs& args,
 
 // The boresight of a valid prior-path attitude as an ICRS place (the astrometry's inverse at
 // the frame's time and site), for comparing with other solvers' sky coordinates.
-void add_prior_inertial_json(const nlohmann::json& r, const calib::CalibrationParams& params,
-                             const catalog::ObservingConditions& conditions, nlohmann::json& out) {
+void add_prior_inertial_json(const calib::CalibrationParams& params,
+                             const catalog::ObservingConditions& conditions, nlohmann::json& r) {
   const nlohmann::json& q = r["q_base_from_ned"];
   const Eigen::Quaterniond q_base_from_ned(q[0].get<double>(), q[1].get<double>(),
                                            q[2].get<double>(), q[3].get<double>());
@@ -521,8 +521,8 @@ void add_prior_inertial_json(const nlohmann::json& r, const calib::CalibrationPa
   if (!context.init(conditions).ok()) return;
   const auto place = context.icrs_from_ned(boresight_ned);
   if (!place.ok()) return;
-  out["inertial"] = {{"boresight_ra_deg", place->ra_rad * kDegPerRad},
-                     {"boresight_dec_deg", place->dec_rad * kDegPerRad}};
+  r["inertial"] = {{"boresight_ra_deg", place->ra_rad * kDegPerRad},
+                   {"boresight_dec_deg", place->dec_rad * kDegPerRad}};
 }
 
 bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
@@ -576,7 +576,7 @@ bool prior_frames(const AttitudeArgs& args, nlohmann::json& results) {
     r.update(prior_frame_attitude(*pipeline, frame.view(), context, params, *stars, !calibrated));
     r["centroids"] = centroids_json(pipeline->centroids());
     r["mounting"] = calibrated ? "calibration " + args.calib_file : kNominalMounting;
-    if (r["valid"]) add_prior_inertial_json(r, params, context.conditions, r);
+    if (r["valid"]) add_prior_inertial_json(params, context.conditions, r);
     r["motion"] = motion_json(stars->motion);
     if (!r["valid"]) all_valid = false;
     print_warnings(r["warnings"].get<std::vector<std::string>>());

@@ -38,10 +38,9 @@ bool ends_with(const std::string& text, const std::string& tail) {
          text.compare(text.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-// Writes the dark as FITS or PGM by the output's extension. FITS holds 8 or 16 bits only; a
-// frame of other significant bits (a 12-bit PGM) keeps them in PGM, where `--dark` reads the
-// same depth back.
-void write_dark(const std::string& path, const hal::FrameView& dark) {
+// Whether -o names a FITS file (else PGM); a usage error for other names, before any frame is
+// read.
+bool fits_output(const std::string& path) {
   std::string lower = path;
   std::transform(lower.begin(), lower.end(), lower.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -53,6 +52,12 @@ void write_dark(const std::string& path, const hal::FrameView& dark) {
                            ": give a .fits or .pgm file name (the formats --dark reads "
                            "back at the frames' bit depth)");
   }
+  return fits;
+}
+
+// Writes the dark as FITS or PGM. FITS holds 8 or 16 bits only; a frame of other significant
+// bits (a 12-bit PGM) keeps them in PGM, where `--dark` reads the same depth back.
+void write_dark(const std::string& path, bool fits, const hal::FrameView& dark) {
   if (fits && dark.significant_bits != 8 && dark.significant_bits != 16) {
     throw CommandError(ExitStatus::kUsage,
                        "-o " + path + ": the frames have " + std::to_string(dark.significant_bits) +
@@ -68,6 +73,7 @@ void write_dark(const std::string& path, const hal::FrameView& dark) {
 }
 
 void run_dark(const DarkArgs& args) {
+  const bool fits = fits_output(args.output);
   if (args.frames.size() < firmware::kMinDarkTakeFrames) {
     throw CommandError(ExitStatus::kUsage,
                        "give at least " + std::to_string(firmware::kMinDarkTakeFrames) +
@@ -119,7 +125,7 @@ void run_dark(const DarkArgs& args) {
                                                          firmware::to_string(median.error()));
   }
   dark.exposure_us = frames.front().info.exposure_us;
-  write_dark(args.output, dark);
+  write_dark(args.output, fits, dark);
 
   const nlohmann::json j = {{"output", args.output},
                             {"frames", views.size()},
