@@ -12,7 +12,7 @@
 // sigma was 2.6 true sigma and a rendered 25-star frame gave 120-214 detections. What stays is a
 // star's own colour cell pattern (its channels' signal weighed by their gain over their noise);
 // a period of 2 px moves the centroid of a PSF of sigma s by about exp(-pi^2 s^2 / 2) of its
-// contrast: 3 % at the centroider's smallest s = 0.8 px, 1e-5 at 1.5 px. Fixed memory: the
+// contrast: 4 % at the centroider's smallest s = 0.8 px, 1e-5 at 1.5 px. Fixed memory: the
 // caller gives the output.
 #pragma once
 

@@ -64,7 +64,7 @@ assert r["mounting"].startswith("nominal"), r["mounting"]
 ra, dec = (math.radians(r["inertial"][k]) for k in ("boresight_ra_deg", "boresight_dec_deg"))
 cos = (math.sin(dec) * math.sin(dec0) + math.cos(dec) * math.cos(dec0) * math.cos(ra - ra0))
 off = math.degrees(math.acos(min(1.0, cos))) * 3600.0
-print(f"{name}: prior, {r['stars_matched']} stars, boresight {off:.1f}\" from solve-field's")
+print(f"{name}: prior, {r['stars_matched']} stars, focal scale {r['focal_scale']:.5f}, boresight {off:.1f}\" from solve-field's")
 sys.exit(0 if off <= 10.0 else 1)
 PY
 done
