@@ -553,7 +553,7 @@ void Daemon::process_frame(const hal::FrameView& frame) {
   // A stored calibration tightens identification to its residual scale; a calibration run
   // identifies with the nominal optics (the stored calibration may be what is being replaced).
   pipeline_.set_identification_calibration(calibrated_ && !session_.active() ? &params_ : nullptr);
-  const auto processed = pipeline_.process(dark_corrected(frame), context, stars_);
+  const auto processed = pipeline_.process(prepared(frame), context, stars_);
   // The centroider's and the catalog's exclusions, once the frame was centroided.
   out.has_exclusions = processed.ok() || processed.error() != PipelineError::kCentroiding;
   out.excluded_blend = static_cast<std::uint32_t>(stars_.excluded.blend);

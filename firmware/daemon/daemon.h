@@ -15,6 +15,7 @@
 
 #include "calib/calibration.h"
 #include "calib/calibration_params.h"
+#include "calib/optics_file.h"
 #include "catalog/astrometry.h"
 #include "catalog/catalog.h"
 #include "firmware/daemon/calibration_session.h"
@@ -94,6 +95,10 @@ struct DaemonConfig {
   // camera free-runs at the nominal exposure.
   bool timed_exposures = false;
   ExposurePlanConfig exposure_plan;
+  // The sensor's colour filter (the optics file's `sensor`): a Bayer mosaic has its four colour
+  // sub-lattices equalised (firmware/image/bayer_luminance.h) after the dark map and before
+  // centroiding; dark takes and the dark map stay per raw pixel.
+  calib::SensorLayout sensor = calib::SensorLayout::kMono;
   // From the end of an exposure until the next can begin: the frame's hand-over and its
   // processing.
   double exposure_dead_time_s = 0.15;
@@ -190,6 +195,9 @@ class Daemon {
   void dark_take_refused();
   void load_dark_map();
   const hal::FrameView& dark_corrected(const hal::FrameView& frame);
+  // The frame the pipeline sees: dark-corrected, and a Bayer mosaic's channels equalised (in
+  // dark_frame_; the frame itself when neither applies).
+  const hal::FrameView& prepared(const hal::FrameView& frame);
 
   // SET,RATE: true when a frame at this time is to be output (at most one a frame).
   bool output_due(std::int64_t utc_unix_ns);
@@ -275,8 +283,11 @@ class Daemon {
   std::uint32_t dark_sequence_ = 0;
   bool dark_applied_ = false;  // the last frame had the map applied
   bool dark_mismatch_logged_ = false;
-  hal::FrameView dark_view_;  // the last frame with the map applied (in dark_frame_)
-  std::array<std::byte, hal::kFrameCapacityBytes> dark_frame_{};
+  hal::FrameView dark_view_;       // the last frame with the map applied (in dark_frame_)
+  hal::FrameView luminance_view_;  // the last Bayer frame equalised (in dark_frame_)
+  bool bayer_failure_logged_ = false;
+  // 16-bit pixels: the centroider needs rows on a 2-byte boundary.
+  alignas(8) std::array<std::byte, hal::kFrameCapacityBytes> dark_frame_{};
   std::array<std::byte, store::kMaxDarkMapRecordBytes> dark_record_{};
   std::array<char, 160> dark_reason_{};
 };

@@ -1,11 +1,12 @@
 // The daemon's dark-frame map: DARK,TAKE (the operator caps the lens; the daemon cannot close a
 // shutter), DARK,CLEAR and DARK,STATUS, the map loaded at start-up, and each frame with the map
-// applied before the pipeline centroids it. A take that is refused or interrupted stores
-// nothing: the map in flash (and in effect) stays as it was.
+// applied (and a Bayer mosaic's colour channels equalised) before the pipeline centroids it. A take
+// that is refused or interrupted stores nothing: the map in flash (and in effect) stays as it was.
 #include <cstdio>
 
 #include "firmware/daemon/daemon.h"
 #include "firmware/daemon/daemon_log.h"
+#include "firmware/image/bayer_luminance.h"
 
 namespace zenith::firmware::daemon {
 
@@ -171,6 +172,22 @@ const hal::FrameView& Daemon::dark_corrected(const hal::FrameView& frame) {
   if (!apply_dark_map(frame, dark_map_, dark_frame_, dark_view_).ok()) return frame;
   dark_applied_ = true;
   return dark_view_;
+}
+
+const hal::FrameView& Daemon::prepared(const hal::FrameView& frame) {
+  const hal::FrameView& corrected = dark_corrected(frame);
+  if (config_.sensor == calib::SensorLayout::kMono) return corrected;
+  // In place when the dark map was applied (each pixel is read before it is written).
+  const auto equalised = bayer_luminance(corrected, config_.sensor, dark_frame_, luminance_view_);
+  if (!equalised.ok()) {
+    if (!bayer_failure_logged_) {
+      log_event("Bayer frame not equalised (%s): centroided as it comes",
+                to_string(equalised.error()));
+      bayer_failure_logged_ = true;
+    }
+    return corrected;
+  }
+  return luminance_view_;
 }
 
 }  // namespace zenith::firmware::daemon

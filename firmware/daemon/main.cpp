@@ -175,6 +175,12 @@ bool load_optics(std::string_view given, firmware::daemon::DaemonConfig& config)
   pipeline.lost_in_space.focal_tolerance = parsed->focal_length_tolerance;
   pipeline.identifier.focal_tolerance =
       std::max(pipeline.identifier.focal_tolerance, parsed->focal_length_tolerance);
+  config.sensor = parsed->sensor;
+  if (config.sensor != calib::SensorLayout::kMono) {
+    const std::string_view layout = calib::to_string(config.sensor);
+    std::fprintf(stderr, "zenithd: %.*s sensor: colour channels equalised before centroiding\n",
+                 static_cast<int>(layout.size()), layout.data());
+  }
   return true;
 }
 
