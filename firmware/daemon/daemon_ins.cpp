@@ -66,8 +66,8 @@ void Daemon::ins_for_frame(const hal::FrameView& frame, double utc_seconds_of_da
 void Daemon::ins_after_attitude(const AttitudeEstimate& attitude, protocol::AttitudeReport& out) {
   // Only a calibrated attitude is the base's: the camera's (status 1) is off by the mounting.
   if (!ins_tracker_.seen() || !calibrated_) return;
+  const Eigen::Vector3d sigma_xyz = attitude.covariance_base_rad2.diagonal().cwiseSqrt();
   if (frame_ins_) {
-    const Eigen::Vector3d sigma_xyz = attitude.covariance_base_rad2.diagonal().cwiseSqrt();
     ins_tracker_.observe_stars(attitude.r_base_from_ned, sigma_xyz, *frame_ins_);
     if (ins_tracker_.state() != InsState::kValid) {
       std::fprintf(stderr, "zenithd: INS %s: %.3f deg from the star attitude\n",
@@ -76,7 +76,8 @@ void Daemon::ins_after_attitude(const AttitudeEstimate& attitude, protocol::Atti
       frame_ins_.reset();
     }
   } else {
-    ins_tracker_.observe_stars_gyro_free(out.utc_seconds_of_day, attitude.r_base_from_ned);
+    ins_tracker_.observe_stars_gyro_free(out.utc_seconds_of_day, attitude.r_base_from_ned,
+                                         sigma_xyz);
   }
   if (!frame_ins_ && ins_tracker_.streamed() && out.status == protocol::AttitudeStatus::kBase) {
     out.status = protocol::AttitudeStatus::kBaseGyroFree;

@@ -9,6 +9,8 @@ namespace zenith::firmware::daemon {
 namespace {
 
 constexpr double kSecondsPerDay = 86400.0;
+// A star attitude within this many of its own 1-sigma of the INS agrees with it.
+constexpr double kStarSigmas = 3.0;
 
 // Rotation vector of a rotation matrix (log map) and back.
 Eigen::Vector3d log_rotation(const Eigen::Matrix3d& r) {
@@ -228,7 +230,11 @@ void InsTracker::observe_stars(const Eigen::Matrix3d& r_star_base_from_ned,
     offset_uncertainty_s = std::min(offset_uncertainty_s, 3.0 * offset_.sigma_s);
   }
   last_disagreement_rad_ = (e - predicted).norm();
-  const double limit_rad = config_.max_disagreement_rad + w.norm() * offset_uncertainty_s;
+  // The star attitude's own error counts too: at sea a frame of 6-15 streaked stars is valid with
+  // an about-boresight sigma up to 60" (--max-boresight-sigma), and on the sea state 4 voyage one
+  // 0.060 deg off an INS that was right put the INS in disagreement for the remaining 44 minutes.
+  const double limit_rad = config_.max_disagreement_rad + w.norm() * offset_uncertainty_s +
+                           kStarSigmas * sigma_xyz_rad.norm();
   if (last_disagreement_rad_ > limit_rad) {
     disagree_hold_ = true;
     state_ = InsState::kDisagrees;
@@ -249,8 +255,8 @@ void InsTracker::observe_stars(const Eigen::Matrix3d& r_star_base_from_ned,
   fit_offset();
 }
 
-void InsTracker::observe_stars_gyro_free(double mid_s,
-                                         const Eigen::Matrix3d& r_star_base_from_ned) {
+void InsTracker::observe_stars_gyro_free(double mid_s, const Eigen::Matrix3d& r_star_base_from_ned,
+                                         const Eigen::Vector3d& sigma_xyz_rad) {
   if (!jump_hold_ && !disagree_hold_) return;
   if (count_ == 0) return;
   // The exposure's INS as exposure() would give it without the hold; agreement ends the hold.
@@ -264,8 +270,9 @@ void InsTracker::observe_stars_gyro_free(double mid_s,
       offset_.estimated ? std::min(config_.max_unknown_offset_s, 3.0 * offset_.sigma_s)
                         : config_.max_unknown_offset_s;
   last_disagreement_rad_ = (e - predicted).norm();
-  const double limit_rad =
-      config_.max_disagreement_rad + fitted->rate_base_rad_per_s.norm() * offset_uncertainty_s;
+  const double limit_rad = config_.max_disagreement_rad +
+                           fitted->rate_base_rad_per_s.norm() * offset_uncertainty_s +
+                           kStarSigmas * sigma_xyz_rad.norm();
   if (last_disagreement_rad_ <= limit_rad) {
     jump_hold_ = false;
     disagree_hold_ = false;

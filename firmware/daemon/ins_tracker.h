@@ -40,7 +40,8 @@ struct InsTrackerConfig {
   // 0.01 deg gives ~0.03 deg, a sea state 5 ship's acceleration 0.06 deg at 10 Hz.
   double jump_rad = 0.2 * 3.14159265358979323846 / 180.0;
   // A star attitude this far (after the fitted misalignment and clock offset, plus the rate
-  // times the offset's uncertainty) from the INS's is a disagreement.
+  // times the offset's uncertainty, plus 3 times the star attitude's own 1-sigma) from the
+  // INS's is a disagreement.
   double max_disagreement_rad = 0.05 * 3.14159265358979323846 / 180.0;
   double ins_sigma_rad = 0.01 * 3.14159265358979323846 / 180.0;  // per axis, for the weights
   // The clock offset: estimated over the last frames (at least min_offset_frames), applied when
@@ -105,7 +106,8 @@ class InsTracker {
                      const Eigen::Vector3d& sigma_xyz_rad, const ExposureIns& ins);
   // A star attitude of an exposure the INS was not valid for: only ends a jump or
   // disagreement hold when the INS (interpolated without the hold) agrees again.
-  void observe_stars_gyro_free(double mid_s, const Eigen::Matrix3d& r_star_base_from_ned);
+  void observe_stars_gyro_free(double mid_s, const Eigen::Matrix3d& r_star_base_from_ned,
+                               const Eigen::Vector3d& sigma_xyz_rad);
 
   // The rate prediction from the newest samples within `span_s`: kStopped without samples,
   // kGap when that stretch is broken or too short, kInvalid for a flagged sample in it, kJump or

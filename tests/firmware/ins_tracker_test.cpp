@@ -197,6 +197,26 @@ TEST(InsTracker, AnIns40MsLateIsRecoveredTo2MsAndCorrected) {
       last_error_rad / kDeg);
 }
 
+// A star attitude 0.06 deg about the boresight from an INS that is right: a disagreement for a
+// star attitude of 5" sigma, but within 3 sigma of one of 60" (a valid frame at sea with
+// --max-boresight-sigma 60), which must not stop the INS. On the sea state 4 voyage such a frame
+// held the INS in disagreement for the remaining 44 of 60 minutes.
+TEST(InsTracker, TheStarAttitudesOwnSigmaIsPartOfTheDisagreementTest) {
+  for (const double sigma_z_arcsec : {5.0, 60.0}) {
+    InsStreamConfig config;
+    config.rate_hz = 50.0;
+    Voyage v(0, config);  // at rest: the unknown clock offset allows for no motion
+    const auto ins = v.frame(10.0);
+    ASSERT_TRUE(ins.ok());
+    const Eigen::Matrix3d truth = v.motion.r_base_from_ned(10.0);
+    const Eigen::Matrix3d star = exp_rotation({0.0, 0.0, 0.06 * kDeg}) * truth;
+    const Eigen::Vector3d sigma(2.0 * kArcsec, 2.0 * kArcsec, sigma_z_arcsec * kArcsec);
+    v.tracker.observe_stars(star, sigma, *ins);
+    EXPECT_EQ(v.tracker.state(), sigma_z_arcsec < 10.0 ? InsState::kDisagrees : InsState::kValid)
+        << "about-boresight sigma " << sigma_z_arcsec << "\"";
+  }
+}
+
 // A stream with one fault from `start_s` for `duration_s`, frames every 0.5 s from t = 0; the
 // star attitudes (when `with_stars`) confirm or contradict the INS as the daemon's would.
 using FaultStates = std::array<InsState, 60>;
@@ -215,7 +235,8 @@ FaultStates run_fault(InsFaultKind kind, double start_s, double duration_s,
     const auto ins = v.frame(t);
     const Eigen::Matrix3d star = stars.attitude(v.motion.r_base_from_ned(t));
     if (with_stars && ins.ok()) v.tracker.observe_stars(star, stars.sigma, *ins);
-    if (with_stars && !ins.ok()) v.tracker.observe_stars_gyro_free(kOriginSecondsOfDay + t, star);
+    if (with_stars && !ins.ok())
+      v.tracker.observe_stars_gyro_free(kOriginSecondsOfDay + t, star, stars.sigma);
     states[k] = v.tracker.state();
   }
   return states;
