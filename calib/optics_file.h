@@ -14,8 +14,9 @@
 
 namespace zenith::calib {
 
-// How the sensor's pixels sample colour. Bayer frames are centroided as they come (the 3x3
-// detection filter spans a 2x2 colour cell), colour files are reduced to luminance by the reader.
+// How the sensor's pixels sample colour. A Bayer mosaic's four colour sub-lattices are equalised
+// before centroiding (firmware/image/bayer_luminance.h; host tools and zenithd), colour files are
+// reduced to luminance by the reader.
 enum class SensorLayout : std::uint8_t { kMono, kBayerRggb, kBayerBggr, kBayerGrbg, kBayerGbrg };
 
 std::string_view to_string(SensorLayout layout);
