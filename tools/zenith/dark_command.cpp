@@ -33,20 +33,14 @@ std::string layout_text(const hal::FrameFileInfo& info) {
          std::to_string(info.significant_bits) + " bits";
 }
 
-bool ends_with(const std::string& text, const std::string& tail) {
-  return text.size() >= tail.size() &&
-         text.compare(text.size() - tail.size(), tail.size(), tail) == 0;
-}
-
 // Whether -o names a FITS file (else PGM); a usage error for other names, before any frame is
 // read.
 bool fits_output(const std::string& path) {
   std::string lower = path;
   std::transform(lower.begin(), lower.end(), lower.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  const bool fits =
-      ends_with(lower, ".fits") || ends_with(lower, ".fit") || ends_with(lower, ".fts");
-  if (!fits && !ends_with(lower, ".pgm")) {
+  const bool fits = lower.ends_with(".fits") || lower.ends_with(".fit") || lower.ends_with(".fts");
+  if (!fits && !lower.ends_with(".pgm")) {
     throw CommandError(ExitStatus::kUsage,
                        "-o " + path +
                            ": give a .fits or .pgm file name (the formats --dark reads "
